@@ -1,0 +1,154 @@
+"""``frbd reproduce paper --quick``: files, claims.json schema, Table 3, the report, bad input."""
+
+import json
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from frbd_data.cli import main
+
+CWRU = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "cwru"
+HAVE_CWRU = (CWRU / "294.mat").is_file()
+
+FIGURES = [
+    "fig5_time_histories.png",
+    "fig6_envelope_spectra.png",
+    "fig7_cage_speed.png",
+    "fig9_inner_speeds.png",
+    "fig10_outer_speeds.png",
+    "fig11_angles.png",
+    "fig12_load.png",
+    "fig13_size.png",
+]
+TABLES = [
+    "table3_frequencies.csv",
+    "fig7_cage_speed.csv",
+    "fig5_6_variants.csv",
+    "fig9_10_speeds.csv",
+    "fig11_angles.csv",
+    "fig12_load.csv",
+    "fig12_linear_fit.csv",
+    "fig13_size_sim.csv",
+]
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("repro") / "out"
+    args = ["reproduce", "paper", "--out", str(out), "--quick"]
+    if HAVE_CWRU:
+        args += ["--cwru", str(CWRU)]
+    res = CliRunner().invoke(main, args)
+    assert res.exit_code == 0, res.output
+    return out, res.output
+
+
+def test_files_written(run):
+    out, _ = run
+    for name in [*FIGURES, *TABLES, "report.md", "claims.json"]:
+        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    if HAVE_CWRU:
+        for name in ("table4_peaks.csv", "table4_envelope_spectra.png", "fig13_size_cwru.csv"):
+            assert (out / name).is_file(), name
+
+
+def test_claims_schema(run):
+    out, _ = run
+    claims = json.loads((out / "claims.json").read_text())
+    assert isinstance(claims, list) and len(claims) >= 15
+    for c in claims:
+        assert {"claim", "paper", "frbd", "holds"} <= set(c)
+        assert isinstance(c["holds"], bool)
+        assert all(isinstance(c[k], str) and c[k] for k in ("claim", "paper", "frbd"))
+    by = {c["claim"].split(":")[0] for c in claims}
+    for item in (
+        "Table 3",
+        "Fig. 7",
+        "Fig. 5",
+        "Fig. 6",
+        "Fig. 9",
+        "Fig. 10",
+        "Fig. 11",
+        "Fig. 12",
+        "Fig. 13",
+        "Table 4",
+        "Sec. 3.3",
+    ):
+        assert item in by, item
+
+
+def test_known_results(run):
+    out, _ = run
+    claims = {c["claim"]: c for c in json.loads((out / "claims.json").read_text())}
+    # documented differences from the paper (README, Known differences) must be reported as failures
+    shift = next(c for k, c in claims.items() if k.startswith("Fig. 6: the BPFO peak moves"))
+    assert shift["holds"] is False
+    size = next(c for k, c in claims.items() if k.startswith("Fig. 13: RMS and MAX increase"))
+    assert size["holds"] is False
+    # no benchmark folder given: the Sec. 3.3 claims say how to run it
+    for c in claims.values():
+        if c["claim"].startswith("Sec. 3.3"):
+            assert c["holds"] is False and c["frbd"].startswith("not run: pass --benchmark DIR")
+    assert next(c for k, c in claims.items() if k.startswith("Table 3"))["holds"] is True
+    assert next(c for k, c in claims.items() if k.startswith("Fig. 7"))["holds"] is True
+
+
+def test_table3_values(run):
+    out, _ = run
+    t = pd.read_csv(out / "table3_frequencies.csv").set_index("frequency")
+    assert t.loc["shaft frequency fr", "frbd_hz"] == pytest.approx(29.950, abs=1e-3)
+    assert t.loc["BPFO fo", "frbd_hz"] == pytest.approx(91.443, abs=1e-3)
+    assert t.loc["cage frequency fc (FTF)", "frbd_hz"] == pytest.approx(11.430, abs=1e-3)
+    assert t.loc["BPFO fo", "paper_hz"] == 91.445
+
+
+def test_report_states_each_claim(run):
+    out, output = run
+    report = (out / "report.md").read_text()
+    claims = json.loads((out / "claims.json").read_text())
+    for c in claims:
+        assert c["claim"] in report
+        assert c["claim"] in output
+    assert report.count("| yes |") + report.count("| **no** |") == len(claims)
+    for png in FIGURES:
+        assert f"]({png})" in report
+
+
+def test_existing_out_dir_refused(run):
+    out, _ = run
+    res = CliRunner().invoke(main, ["reproduce", "paper", "--out", str(out), "--quick"])
+    assert res.exit_code == 2
+    assert "not empty" in res.output and "--overwrite" in res.output
+    assert "Traceback" not in res.output
+
+
+def test_bad_cwru_and_benchmark_folders(tmp_path):
+    res = CliRunner().invoke(
+        main,
+        ["reproduce", "paper", "--out", str(tmp_path / "a"), "--quick", "--cwru", str(tmp_path / "nope")],
+    )
+    assert res.exit_code == 2 and "frbd: error:" in res.output and "CWRU folder" in res.output
+    res = CliRunner().invoke(
+        main, ["reproduce", "paper", "--out", str(tmp_path / "b"), "--quick", "--benchmark", str(tmp_path)]
+    )
+    assert res.exit_code == 2 and "results.json" in res.output
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+def test_benchmark_results_give_the_comparison(tmp_path):
+    from classify.reproduce import diagnosis_comparison
+
+    rows = []
+    for scen, acc in (("ablation_flexible_grease", (0.8, 0.7)), ("ablation_flexible_dry", (0.6, 0.75))):
+        rows.append(
+            {"scenario": scen, "classifier": "rules", "accuracy": acc[0], "macro_f1": 0.5, "n_test": 60}
+        )
+        rows.append(
+            {"scenario": scen, "classifier": "cnn_raw", "accuracy": acc[1], "macro_f1": 0.5, "n_test": 60}
+        )
+    (tmp_path / "results.json").write_text(json.dumps({"results": rows}))
+    it = diagnosis_comparison(tmp_path)
+    assert [c.holds for c in it.claims] == [True, True]
+    assert "sec3_3_accuracy" in it.tables
