@@ -1184,90 +1184,110 @@ def _is_neural(name: str) -> bool:
 
 def diagnosis_comparison(benchmark_dir: Path | None = None) -> Item:
     """Sec. 3.3: rule-based and model-based diagnosis against the neural networks, with and without
-    lubrication in the training simulations, read from a ``frbd benchmark`` report's ``results.json``."""
-    it = Item("sec3_3", "Sec. 3.3: model-based diagnosis against neural networks")
-    paper1 = "with lubrication the model-based accuracy is no less than the neural network's"
-    c1 = (
+    lubrication in the training simulations, read from a ``frbd benchmark`` report's ``results.json``.
+
+    Scenario ``sim_to_real`` (classifiers trained on the FRBD-with-grease ``cwru_like`` corpus, tested
+    on the CWRU drive-end records) gives rule-based (``rules``) and model-based (the feature models
+    trained on simulations: tree, logistic, forest, svm) against the neural networks (``cnn_*``);
+    ``ablation_flexible_grease`` against ``ablation_flexible_dry`` (and the rigid pair) gives the
+    effect of lubrication in the training simulations.
+    """
+    it = Item("sec3_3", "Sec. 3.3: rule-based and model-based diagnosis against neural networks")
+    c_rules = "Sec. 3.3: the rule-based diagnosis is at least as accurate as the neural networks (CWRU)"
+    c_model = (
         "Sec. 3.3: with lubrication in the training simulations, model-based diagnosis is at least as "
-        "accurate "
-        "as the neural networks"
+        "accurate as the neural networks (CWRU)"
     )
-    c2 = "Sec. 3.3: lubrication in the training simulations helps the model-based diagnosis"
+    c_lub = "Sec. 3.3: lubrication in the training simulations helps the model-based diagnosis"
+    p_nn = "with lubrication the fault recognition accuracy is no less than that of neural network methods"
+    p_lub = "the advantage holds especially for the case with lubrication"
     if benchmark_dir is None:
-        it.notes.append("The diagnosis comparison " + BENCHMARK_HINT + ".")
-        it.claim(c1, paper1, BENCHMARK_HINT, False, "the benchmark was not run")
-        it.claim(
-            c2,
-            "the advantage holds especially for the case with lubrication",
-            BENCHMARK_HINT,
-            False,
-            "the benchmark was not run",
-        )
+        it.notes.append("The diagnosis comparison is " + BENCHMARK_HINT + ".")
+        for c, p in ((c_rules, p_nn), (c_model, p_nn), (c_lub, p_lub)):
+            it.claim(c, p, BENCHMARK_HINT, False, "the benchmark was not run")
         return it
-    res = json.loads((Path(benchmark_dir) / "results.json").read_text())
-    df = pd.DataFrame(res.get("results", []))
-    need = {"scenario", "classifier", "accuracy"}
-    if df.empty or not need <= set(df.columns):
-        raise FrbdError(
-            f"{Path(benchmark_dir) / 'results.json'}: no 'results' rows with scenario, classifier, accuracy"
-        )
+    path = Path(benchmark_dir) / "results.json"
+    res = json.loads(path.read_text())
+    df = pd.DataFrame(res.get("results", []) if isinstance(res, dict) else [])
+    if df.empty or not {"scenario", "classifier", "accuracy"} <= set(df.columns):
+        raise FrbdError(f"{path}: no 'results' rows with scenario, classifier and accuracy")
     cols = [c for c in ("scenario", "classifier", "accuracy", "macro_f1", "n_test") if c in df.columns]
-    it.tables["sec3_3_benchmark"] = df[cols]
-    piv = df.pivot_table(index="scenario", columns="classifier", values="accuracy", aggfunc="first")
+    keep = df["scenario"].eq("sim_to_real") | df["scenario"].astype(str).str.startswith("ablation_")
+    it.tables["sec3_3_benchmark"] = df.loc[keep, cols].reset_index(drop=True)
+    piv = df[keep].pivot_table(index="scenario", columns="classifier", values="accuracy", aggfunc="first")
     it.tables["sec3_3_accuracy"] = piv.reset_index()
 
-    def best(scen: str, neural: bool) -> tuple[float, str]:
+    def best(scen: str, kind: str) -> tuple[float, str]:
+        """Best accuracy of 'rules', 'model' (trained non-neural) or 'neural' classifiers."""
         if scen not in piv.index:
             return float("nan"), ""
         row = piv.loc[scen].dropna()
-        row = row[[_is_neural(c) == neural for c in row.index]]
+        pick = {
+            "rules": [c == "rules" for c in row.index],
+            "model": [c != "rules" and not _is_neural(c) for c in row.index],
+            "neural": [_is_neural(c) for c in row.index],
+        }[kind]
+        row = row[pick]
         if row.empty:
             return float("nan"), ""
         return float(row.max()), str(row.idxmax())
 
-    grease = next((sc for sc in ("ablation_flexible_grease", "sim_to_real") if sc in piv.index), None)
-    if grease is None:
+    nn, nnn = best("sim_to_real", "neural")
+    for c, kind in ((c_rules, "rules"), (c_model, "model")):
+        a, n = best("sim_to_real", kind)
+        ok = bool(np.isfinite(a) and np.isfinite(nn) and a >= nn)
+        why = ""
+        if not ok:
+            why = (
+                "scenario sim_to_real or its classifiers are missing from results.json"
+                if not (np.isfinite(a) and np.isfinite(nn))
+                else "the neural network scores higher on the CWRU records in this benchmark"
+            )
         it.claim(
-            c1,
-            paper1,
-            "no lubricated scenario (ablation_flexible_grease or sim_to_real) in results.json",
-            False,
-            "the benchmark report lacks the scenario",
+            c,
+            p_nn,
+            f"sim_to_real: {kind} {n or 'none'} {_fmt(a)}, best neural {nnn or 'none'} {_fmt(nn)}",
+            ok,
+            why,
         )
-    else:
-        mb, mbn = best(grease, False)
-        nn, nnn = best(grease, True)
-        ok = np.isfinite(mb) and np.isfinite(nn) and mb >= nn
-        it.claim(
-            c1,
-            paper1,
-            f"{grease}: best model-based {mbn} {_fmt(mb, 3)}, best neural {nnn or 'none'} {_fmt(nn, 3)}",
-            bool(ok),
-            ""
-            if ok
-            else (
-                "no neural-network result in the benchmark"
-                if not np.isfinite(nn)
-                else "the neural network scores higher in this benchmark"
-            ),
-        )
-    gm, gn = best("ablation_flexible_grease", False)
-    dm, dn = best("ablation_flexible_dry", False)
-    ok2 = np.isfinite(gm) and np.isfinite(dm) and gm >= dm
+    pairs = []
+    for races in ("flexible", "rigid"):
+        g, gn = best(f"ablation_{races}_grease", "model")
+        d, dn = best(f"ablation_{races}_dry", "model")
+        pairs.append((races, g, gn, d, dn))
+    g, d = pairs[0][1], pairs[0][3]
+    ok2 = bool(np.isfinite(g) and np.isfinite(d) and g >= d)
     it.claim(
-        c2,
-        "the advantage holds especially for the case with lubrication",
-        f"best model-based accuracy trained on flexible+grease {_fmt(gm, 3)} ({gn}), "
-        f"on flexible+dry {_fmt(dm, 3)} ({dn})",
-        bool(ok2),
+        c_lub,
+        p_lub,
+        "; ".join(f"{r}: grease {_fmt(gg)} ({gn}), dry {_fmt(dd)} ({dn})" for r, gg, gn, dd, dn in pairs)
+        + " (best model-based accuracy by training variant)",
+        ok2,
         ""
         if ok2
         else (
-            "the ablation scenarios are missing"
-            if not (np.isfinite(gm) and np.isfinite(dm))
-            else "training on dry simulations scores higher"
+            "the ablation scenarios are missing from results.json"
+            if not (np.isfinite(g) and np.isfinite(d))
+            else "training on the dry flexible-race simulations scores higher"
         ),
     )
+
+    def fig(path: Path) -> None:
+        plt = _plt()
+        fig, ax = plt.subplots(figsize=(10, 3.8), constrained_layout=True)
+        scen = list(piv.index)
+        clfs = list(piv.columns)
+        w = 0.8 / max(1, len(clfs))
+        for k, c in enumerate(clfs):
+            ax.bar(np.arange(len(scen)) + k * w, piv[c].to_numpy(dtype=float), w, label=c)
+        ax.set_xticks(np.arange(len(scen)) + 0.4 - w / 2, scen, rotation=15, fontsize=8)
+        ax.set_ylabel("accuracy per recording (CWRU)")
+        ax.set_ylim(0, 1)
+        ax.set_title("Sec. 3.3: accuracy on the CWRU drive-end records (frbd benchmark)", fontsize=9)
+        ax.legend(fontsize=7, ncol=4)
+        _save(fig, path)
+
+    it.figures["sec3_3_benchmark.png"] = fig
     return it
 
 

@@ -140,15 +140,22 @@ def test_bad_cwru_and_benchmark_folders(tmp_path):
 def test_benchmark_results_give_the_comparison(tmp_path):
     from classify.reproduce import diagnosis_comparison
 
-    rows = []
-    for scen, acc in (("ablation_flexible_grease", (0.8, 0.7)), ("ablation_flexible_dry", (0.6, 0.75))):
-        rows.append(
-            {"scenario": scen, "classifier": "rules", "accuracy": acc[0], "macro_f1": 0.5, "n_test": 60}
-        )
-        rows.append(
-            {"scenario": scen, "classifier": "cnn_raw", "accuracy": acc[1], "macro_f1": 0.5, "n_test": 60}
-        )
+    acc = {
+        ("sim_to_real", "rules"): 0.77,
+        ("sim_to_real", "logistic"): 0.5,
+        ("sim_to_real", "cnn_raw"): 0.6,
+        ("ablation_flexible_grease", "logistic"): 0.55,
+        ("ablation_flexible_dry", "logistic"): 0.45,
+        ("ablation_rigid_grease", "logistic"): 0.4,
+    }
+    rows = [
+        {"scenario": sc, "classifier": c, "accuracy": a, "macro_f1": 0.5, "n_test": 61}
+        for (sc, c), a in acc.items()
+    ]
     (tmp_path / "results.json").write_text(json.dumps({"results": rows}))
     it = diagnosis_comparison(tmp_path)
-    assert [c.holds for c in it.claims] == [True, True]
-    assert "sec3_3_accuracy" in it.tables
+    assert [c.holds for c in it.claims] == [True, False, True]
+    assert "rules" in it.claims[0].frbd and "cnn_raw" in it.claims[0].frbd
+    assert set(it.tables) == {"sec3_3_benchmark", "sec3_3_accuracy"}
+    it.figures["sec3_3_benchmark.png"](tmp_path / "b.png")
+    assert (tmp_path / "b.png").stat().st_size > 0
