@@ -112,6 +112,7 @@ def integrate(
     def_arc_radius,
     def_rx_outer,
     def_rx_inner,
+    def_gate,
 ):
     """Integrate the bearing for n_steps of dt_s (kick-drift-kick, see the module docstring).
 
@@ -315,15 +316,18 @@ def integrate(
                         x = def_arc_radius[d] * math.asin(max(-1.0, min(1.0, sj * cd - cj * sd)))
                         drop += spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_inner[d])
                 elif def_ball[d] == j:
-                    # defect spin angle on the ball: 0 faces the outer race, pi the inner race
+                    # defect spin angle on the ball: 0 faces the outer race, pi the inner race;
+                    # the gate (1: on the contact track) follows the spin-axis wander
+                    g0 = def_gate[k0, d]
+                    gate = g0 + (def_gate[k0 + 1, d] - g0) * wk
                     cd = def_cos[d] * cphi - def_sin[d] * sphi
                     sd = def_sin[d] * cphi + def_cos[d] * sphi
                     if cd > def_wincos[d]:
                         x = def_arc_radius[d] * math.asin(max(-1.0, min(1.0, sd)))
-                        drop += spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_outer[d])
+                        drop += gate * spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_outer[d])
                     elif -cd > def_wincos[d]:
                         x = def_arc_radius[d] * math.asin(max(-1.0, min(1.0, -sd)))
-                        drop += spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_inner[d])
+                        drop += gate * spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_inner[d])
             # film tables at x = cos(angle from the load-zone centre) = -sin(psi)
             it, wt = table_index(n_tab, -sj)
             r = r0_m + u - drop + film_tab[it] + (film_tab[it + 1] - film_tab[it]) * wt  # film closes the gap

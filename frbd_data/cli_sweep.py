@@ -32,6 +32,14 @@ def register(main) -> None:
         "--set model.races=rigid --set sweep.0.samples=10. Repeatable.",
     )
     @click.option(
+        "--calibration",
+        type=click.Path(dir_okay=False),
+        default=None,
+        metavar="FRAGMENT",
+        help="Merge a calibration fragment of 'frbd calibrate' (YAML) into CONFIG (instead of its "
+        "calibration: key).",
+    )
+    @click.option(
         "--workers", type=click.IntRange(min=1), default=None, help="Local worker processes [all cores]."
     )
     @click.option(
@@ -44,7 +52,7 @@ def register(main) -> None:
     @click.option("--overwrite", is_flag=True, help="Replace a dataset of another config in --out.")
     @click.option("--dry-run", is_flag=True, help="Validate and print the plan; simulate nothing.")
     @click.option("--json", "as_json", is_flag=True, help="Print the summary as one JSON object.")
-    def sweep_cmd(config, out, overrides, workers, scheduler, overwrite, dry_run, as_json):
+    def sweep_cmd(config, out, overrides, calibration, workers, scheduler, overwrite, dry_run, as_json):
         """Simulate the sweep of CONFIG (YAML) into the dataset folder --out.
 
         The dataset has the layout of the bearing-datasets package (manifest.json, metadata.parquet,
@@ -54,7 +62,7 @@ def register(main) -> None:
         from .config import load_config
         from .sweep import expand, run_sweep
 
-        _, spec = load_config(config, overrides)
+        _, spec = load_config(config, overrides, calibration)
         if dry_run:
             sims = expand(spec)
             n_parts = -(-len(sims) // spec.part_size)

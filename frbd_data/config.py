@@ -165,6 +165,7 @@ class ModelConfig(_Strict):
     step_safety: float = Field(_default(ModelOptions, "step_safety"), gt=0, le=1.5)
     dt_s: float | None = Field(_default(ModelOptions, "dt_s"), gt=0)
     defect_profile_radius: Literal["ball", "relative"] = _default(ModelOptions, "defect_profile_radius")
+    ball_wander: float = Field(_default(ModelOptions, "ball_wander"), ge=0, le=1)
 
 
 class RigConfig(_Strict):
@@ -187,6 +188,9 @@ class SensorConfig(_Strict):
     weights: tuple[float, ...] = _default(Sensor, "weights")
     noise_std_m_s2: float = Field(_default(Sensor, "noise_std_m_s2"), ge=0)
     unit: Literal["m/s2", "g"] = _default(Sensor, "unit")
+    gain: float = Field(_default(Sensor, "gain"), ge=0)
+    noise_shape_hz: tuple[Annotated[float, Field(ge=0)], ...] = _default(Sensor, "noise_shape_hz")
+    noise_shape_db: tuple[float, ...] = _default(Sensor, "noise_shape_db")
 
 
 SECTIONS: dict[str, type[_Strict]] = {
@@ -1004,8 +1008,14 @@ def parse_config(
     return cfg, spec
 
 
-def load_config(path, overrides: Iterable[str] = ()) -> tuple[SweepConfig, SweepSpec]:
-    """Read a sweep YAML file, apply ``--set KEY=VALUE`` overrides, validate and build it."""
+def load_config(path, overrides: Iterable[str] = (), calibration=None) -> tuple[SweepConfig, SweepSpec]:
+    """Read a sweep YAML file, merge a calibration fragment, apply ``--set KEY=VALUE`` overrides,
+    validate and build it.
+
+    ``calibration``: a fragment file of ``frbd calibrate`` (or its dict); default the config's own
+    ``calibration:`` key (a path relative to the config file), if any. See
+    :func:`frbd_data.calibration.apply_calibration`.
+    """
     p = Path(path)
     if not p.is_file():
         raise FrbdError(f"sweep config {str(p)!r} does not exist")
@@ -1018,4 +1028,14 @@ def load_config(path, overrides: Iterable[str] = ()) -> tuple[SweepConfig, Sweep
         raise FrbdError(f"{p}:{where}: not valid YAML: {problem}") from None
     if data is None:
         raise FrbdError(f"{p}: empty file")
+    if isinstance(data, Mapping) and (calibration is not None or "calibration" in data):
+        from .calibration import apply_calibration
+
+        frag = calibration
+        if frag is None:
+            frag = data["calibration"]
+            if not isinstance(frag, str):
+                raise FrbdError(f"{p}: calibration must be the path of a calibration fragment (YAML)")
+            frag = p.parent / frag
+        data = apply_calibration(data, frag)
     return parse_config(data, source=str(p), overrides=overrides, base_dir=p.parent)

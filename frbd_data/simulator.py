@@ -140,7 +140,13 @@ class Sensor:
     180 = 12 o'clock (vertical, top: the CWRU position), 90 = 3 o'clock. The transfer path is a
     sum of resonances, each the absolute-acceleration transmissibility of a mount of natural
     frequency f and damping ratio zeta (unit gain at low frequency), weighted by ``weights``
-    (empty: direct reading). ``noise_std_m_s2``: white measurement noise at the output rate."""
+    (empty: direct reading). ``gain`` scales the bearing's response at the sensor (not the
+    noise): a transfer-path loss the model cannot know, set by calibration or swept.
+    ``noise_std_m_s2``: RMS of the measurement/background noise at the output rate, white, or
+    shaped when ``noise_shape_hz`` and ``noise_shape_db`` are given: the noise amplitude spectrum
+    follows that curve (dB, linear interpolation in frequency, flat beyond its ends), e.g. the
+    background spectrum of a healthy machine measured by :func:`frbd_data.calibration.calibrate`.
+    """
 
     angle_deg: float = 180.0
     resonances_hz: tuple = (3000.0,)
@@ -148,6 +154,9 @@ class Sensor:
     weights: tuple = (1.0,)
     noise_std_m_s2: float = 0.5
     unit: str = "m/s2"
+    gain: float = 1.0
+    noise_shape_hz: tuple = ()
+    noise_shape_db: tuple = ()
 
     def __post_init__(self):
         _finite("sensor angle_deg", self.angle_deg)
@@ -160,6 +169,17 @@ class Sensor:
             _finite("sensor damping ratio", z, lo=0.0, lo_open=True, hi=0.99)
         if self.unit not in ("m/s2", "g"):
             raise FrbdError(f"sensor unit must be 'm/s2' or 'g', got {self.unit!r}")
+        _finite("sensor gain", self.gain, lo=0.0, unit="")
+        if len(self.noise_shape_hz) != len(self.noise_shape_db):
+            raise FrbdError("sensor noise_shape_hz and noise_shape_db must have the same length")
+        if self.noise_shape_hz:
+            f = np.asarray(self.noise_shape_hz, dtype=float)
+            if not np.all(np.isfinite(f)) or np.any(f < 0) or np.any(np.diff(f) <= 0):
+                raise FrbdError("sensor noise_shape_hz must be increasing frequencies >= 0 Hz")
+            if len(f) < 2:
+                raise FrbdError("sensor noise_shape_hz needs at least 2 frequencies")
+            for v in self.noise_shape_db:
+                _finite("sensor noise_shape_db value", v, unit=" dB")
 
 
 @dataclass(frozen=True)
@@ -170,7 +190,12 @@ class ModelOptions:
     viscous damping at that frequency). ``defect_profile_radius``: 'ball' (default) rolls the
     ball over a flattened race, as in the paper's arc-edge profile (Liu et al.); 'relative' uses
     the equivalent radius Rx of each contact, so the concave outer race bridges a pit more and the
-    convex inner race less (inner-race impulses then grow by about 20 %)."""
+    convex inner race less (inner-race impulses then grow by about 20 %).
+    ``ball_wander``: spin-axis wander of a ball defect, the probability (0-1) that in one
+    ball-pass interval the defect is off the contact track (it meets the races only on some
+    turns; the gate changes smoothly between intervals). 0 (default) is the fixed spin axis of
+    the paper, where a ball defect strikes at every 2xBSF; real ball faults are often far less
+    periodic (Smith & Randall 2015, the CWRU ball records)."""
 
     races: str = "flexible"
     lubrication: str = "grease"
@@ -183,8 +208,10 @@ class ModelOptions:
     step_safety: float = 0.5
     dt_s: float | None = None
     defect_profile_radius: str = "ball"
+    ball_wander: float = 0.0
 
     def __post_init__(self):
+        _finite("ball_wander", self.ball_wander, lo=0.0, hi=1.0)
         if self.defect_profile_radius not in ("ball", "relative"):
             raise FrbdError(
                 f"defect_profile_radius must be 'ball' or 'relative', got {self.defect_profile_radius!r}"
@@ -365,6 +392,21 @@ def _transfer_sos(sensor: Sensor, f_int: float):
         b, a = scipy.signal.bilinear([2 * z * wn * w, wn * wn * w], [1.0, 2 * z * wn, wn * wn], fs=f_int)
         sections.append((b, a))
     return sections
+
+
+def _noise(rng, sensor: Sensor, n: int, fs_hz: float) -> np.ndarray:
+    """Background noise of RMS ``noise_std_m_s2``: white, or with the amplitude spectrum of the
+    sensor's noise shape (white Gaussian noise filtered in the frequency domain, rescaled)."""
+    white = rng.normal(0.0, sensor.noise_std_m_s2, size=n)
+    if not sensor.noise_shape_hz:
+        return white
+    spec = np.fft.rfft(white)
+    f = np.fft.rfftfreq(n, 1.0 / fs_hz)
+    amp = 10.0 ** (np.interp(f, sensor.noise_shape_hz, sensor.noise_shape_db) / 20.0)
+    amp[0] = 0.0  # no DC offset
+    shaped = np.fft.irfft(spec * amp, n)
+    rms = float(np.sqrt(np.mean(shaped**2)))
+    return shaped * (sensor.noise_std_m_s2 / rms) if rms > 0 else shaped
 
 
 def _apply_transfer(signal, sections):
@@ -597,13 +639,16 @@ def simulate(
 
     # ---- random streams (independent children of one seed)
     ss = np.random.SeedSequence(int(seed))
-    rng_slip, rng_noise = (np.random.default_rng(s) for s in ss.spawn(2))
+    rng_slip, rng_noise, rng_wander = (np.random.default_rng(s) for s in ss.spawn(3))
     tail = 64.0 / fs_hz
     t_total = opts.settle_s + duration_s + tail
     n_steps = int(round(t_total * f_int))
     slip_dt = 2.0 * math.pi / (b.n_balls * omega * cage_ratio)
     n_knots = int(t_total / slip_dt) + 3
     slip = _slip_knots(rng_slip, b.n_balls, op.slip, n_knots)
+    gate = np.ones((n_knots, len(dlist)))
+    if opts.ball_wander > 0:
+        gate = (rng_wander.random((n_knots, len(dlist))) >= opts.ball_wander).astype(float)
     beta = np.arange(b.n_balls) * 2.0 * math.pi / b.n_balls
 
     # initial state: quasi-static shaft displacement, housing deflected by the load
@@ -650,6 +695,7 @@ def simulate(
         lin["i_outer"],
         lin["i_inner"],
         *defs,
+        gate,
     )
     if not np.all(np.isfinite(acc)):
         raise FrbdError("the integration diverged (non-finite acceleration); reduce dt_s or check parameters")
@@ -658,8 +704,10 @@ def simulate(
     i0 = int(round(opts.settle_s * fs_hz))
     n_out = int(round(duration_s * fs_hz))
     sig = sig[i0 : i0 + n_out]
+    if sensor.gain != 1.0:
+        sig = sig * sensor.gain
     if sensor.noise_std_m_s2 > 0:
-        sig = sig + rng_noise.normal(0.0, sensor.noise_std_m_s2, size=sig.shape)
+        sig = sig + _noise(rng_noise, sensor, sig.shape[0], fs_hz)
     if sensor.unit == "g":
         sig = sig / G
     freqs = b.frequencies(op.speed_rpm)

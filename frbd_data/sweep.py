@@ -605,6 +605,7 @@ def run_sweep(
     scheduler: str | None = None,
     overwrite: bool = False,
     progress: bool | None = None,
+    calibration=None,
 ) -> SweepReport:
     """Run a sweep into the dataset folder ``out`` (resuming an interrupted run).
 
@@ -613,6 +614,7 @@ def run_sweep(
     config : path of a sweep YAML, a :class:`SweepConfig` or a :class:`SweepSpec`
     out : folder of the dataset (created; bearing-datasets layout)
     overrides : ``KEY=VALUE`` strings applied to a YAML config (``--set``)
+    calibration : a calibration fragment (path or dict, ``frbd calibrate``) merged into a YAML config
     workers : local worker processes (default: all cores); not with ``scheduler``
     scheduler : Dask scheduler address, or ``local:N`` for a local Dask cluster of N workers
     overwrite : replace a dataset of another config in ``out``
@@ -632,6 +634,8 @@ def run_sweep(
 
     from .dataset import DatasetWriter
 
+    if calibration is not None and isinstance(config, (SweepSpec, SweepConfig)):
+        raise FrbdError("calibration applies to a YAML config, not to a built SweepSpec/SweepConfig")
     if isinstance(config, SweepSpec):
         spec = config
         if overrides:
@@ -641,7 +645,7 @@ def run_sweep(
         if spec is None:
             raise FrbdError("overrides apply to a YAML config, not to a SweepConfig")
     else:
-        _, spec = load_config(config, overrides)
+        _, spec = load_config(config, overrides, calibration)
     if workers is not None and scheduler is not None:
         raise FrbdError("give either workers (local pool) or scheduler (Dask), not both")
     if workers is not None and (not isinstance(workers, int) or workers < 1):

@@ -27,7 +27,7 @@ def reference_integrate(
     k_total, r0_m, a0_m, axial_m, kappa_tab, film_tab, cehl_tab, eta_over_omega,
     n_outer, n_inner, i_outer, i_inner,
     def_type, def_cos, def_sin, def_half, def_depth, def_edge, def_ball, def_wincos,
-    def_arc_radius, def_rx_outer, def_rx_inner,
+    def_arc_radius, def_rx_outer, def_rx_inner, def_gate,
 ):  # fmt: skip
     n_lin = lin_minv.shape[0]
     nb = beta_cos.shape[0]
@@ -88,14 +88,15 @@ def reference_integrate(
                     drop += spall_drop_m(x, 2 * def_half[d], def_depth[d], def_edge[d], def_rx_inner[d])
                 elif def_type[d] == BALL and def_ball[d] == j:
                     phi = d_ang[d] + spin_ratio * theta
-                    drop += spall_drop_m(
+                    gate = np.interp(t, knot_t, def_gate[:, d])
+                    drop += gate * spall_drop_m(
                         def_arc_radius[d] * wrap(phi),
                         2 * def_half[d],
                         def_depth[d],
                         def_edge[d],
                         def_rx_outer[d],
                     )
-                    drop += spall_drop_m(
+                    drop += gate * spall_drop_m(
                         def_arc_radius[d] * wrap(phi - math.pi),
                         2 * def_half[d], def_depth[d], def_edge[d], def_rx_inner[d],
                     )  # fmt: skip

@@ -231,3 +231,63 @@ def test_bad_input_raises_clear_errors(call, match):
 def test_unknown_bearing():
     with pytest.raises(UnknownNameError, match="Did you mean"):
         simulate("6230-2RS")
+
+
+# ---- 6. ball spin-axis wander, sensor gain and shaped background --------------------------------
+def test_ball_wander_gates_the_defect():
+    kw = dict(duration_s=0.5, fs_hz=12_000, seed=3, sensor=QUIET)
+    fixed = simulate(B, Operating(), BALL, ModelOptions(), **kw).acceleration
+    zero = simulate(B, Operating(), BALL, ModelOptions(ball_wander=0.0), **kw).acceleration
+    off = simulate(B, Operating(), BALL, ModelOptions(ball_wander=1.0), **kw).acceleration
+    healthy = simulate(B, Operating(), None, ModelOptions(), **kw).acceleration
+    half = simulate(B, Operating(), BALL, ModelOptions(ball_wander=0.6), **kw).acceleration
+    assert np.array_equal(fixed, zero)  # the default is the paper's fixed spin axis, bit for bit
+    assert np.array_equal(off, healthy)  # always off the track: no defect contact at all
+    # wandering: fewer impacts (lower RMS) and a weaker 2xBSF line than the fixed axis
+    assert rms(healthy) < rms(half) < rms(fixed)
+    f2 = 2 * F.bsf_hz
+    assert peak_near(*ses(half, 12_000), f2)[1] < 0.8 * peak_near(*ses(fixed, 12_000), f2)[1]
+    # other defects ignore it
+    o1 = simulate(B, Operating(), OUTER, ModelOptions(ball_wander=0.7), **kw).acceleration
+    o0 = simulate(B, Operating(), OUTER, ModelOptions(), **kw).acceleration
+    assert np.array_equal(o0, o1)
+    with pytest.raises(FrbdError, match="ball_wander"):
+        ModelOptions(ball_wander=1.5)
+
+
+def test_kernel_matches_reference_with_wandering_ball(monkeypatch):
+    from reference_model import reference_integrate
+
+    kw = dict(
+        bearing=B, operating=Operating(), defects=Spall("ball", 0.3, 0.4, 0.15, angle_deg=170),
+        duration_s=0.02, fs_hz=12_000, seed=2, outputs=True, sensor=QUIET,
+    )  # fmt: skip
+    model = ModelOptions("rigid", settle_s=0.0, ball_wander=0.5)
+    fast = simulate(model=model, **kw)
+    monkeypatch.setattr(sim, "_INTEGRATOR", reference_integrate)
+    slow = simulate(model=model, **kw)
+    monkeypatch.setattr(sim, "_INTEGRATOR", sim.integrate)
+    x, y = fast.ball_load_n, slow.ball_load_n
+    assert np.max(np.abs(x - y)) < 0.01 * np.max(np.abs(y))
+
+
+def test_sensor_gain_and_shaped_noise():
+    kw = dict(duration_s=0.5, fs_hz=12_000, seed=4)
+    base = simulate(B, Operating(), OUTER, None, sensor=QUIET, **kw).acceleration
+    quiet_half = Sensor(noise_std_m_s2=0.0, gain=0.5)
+    half = simulate(B, Operating(), OUTER, None, sensor=quiet_half, **kw).acceleration
+    np.testing.assert_allclose(half, 0.5 * base, rtol=1e-12, atol=1e-12)
+    # noise of the asked RMS whose spectrum follows the shape: +20 dB at 3 kHz, -20 dB elsewhere
+    shape = Sensor(
+        noise_std_m_s2=1.0, noise_shape_hz=(0, 2500, 3000, 3500, 6000), noise_shape_db=(-20, -20, 0, -20, -20)
+    )
+    x = simulate(B, Operating(), None, None, sensor=shape, **kw).acceleration
+    assert rms(x) == pytest.approx(1.0, rel=0.05)
+    spec = np.abs(np.fft.rfft(x)) ** 2
+    f = np.fft.rfftfreq(len(x), 1 / 12_000)
+    band = (f > 2750) & (f < 3250)
+    assert spec[band].sum() > 0.7 * spec.sum()
+    bads = (dict(noise_shape_hz=(0, 100)), dict(noise_shape_hz=(100, 50), noise_shape_db=(0, 0)), dict(gain=-1))
+    for bad in bads:
+        with pytest.raises(FrbdError):
+            Sensor(**bad)

@@ -1,0 +1,547 @@
+"""Calibration of the simulator's transfer path and background to one machine.
+
+A simulated corpus helps a classifier only if it looks like the target machine. What a
+recording of a *healthy* bearing tells about that machine is its background: the spectrum of
+everything but the bearing fault, shaped by the structure between bearing and accelerometer.
+:func:`calibrate` estimates from one or more recordings (healthy ones are enough):
+
+* **background level and spectrum**: the RMS of the recording (after removing the mean) and
+  its smoothed amplitude spectrum, the median of the Welch PSD in bands (the median ignores
+  the narrow shaft harmonics). The simulator adds noise of that RMS and that spectrum
+  (:class:`~frbd_data.simulator.Sensor` ``noise_std_m_s2``, ``noise_shape_hz``, ``noise_shape_db``).
+* **transfer-path resonances and damping**: the strongest humps of that spectrum above
+  ``min_resonance_hz`` (prominence >= 3 dB): centre frequency, damping ratio from the half-power
+  (-3 dB) width, zeta = (f2 - f1) / (2 f0), and weights that reproduce their relative heights
+  (a mount resonance peaks at w / (2 zeta)). These become the sensor's ``resonances_hz``,
+  ``damping_ratios`` and ``weights``, through which the simulated bearing response is read.
+* **fault-to-background ratio**: how strong a fault is at the sensor relative to the
+  background is *not* observable in a healthy recording (it depends on the damage, the load
+  and transfer-path losses the model does not know). The calibration therefore simulates a
+  reference fault (an outer-race spall of 0.36 mm in the load zone, at the recording's speed,
+  through the calibrated path, no noise), measures its RMS ``R``, and writes a sweep axis
+  ``gain`` (log-uniform) that puts the simulated fault responses between
+  ``fault_to_background_db[0]`` and ``[1]`` dB of the background RMS: the corpus spans faults
+  weaker and stronger than the model's nominal ones, and no real fault recording is needed.
+
+The result is written as a sweep-config *fragment* (:meth:`Calibration.to_fragment`): a
+``sensor`` section, ``axes`` to add to every block (``gain``, a spread of ``noise_std_m_s2``
+around the measured level) and ``drop_axes`` the fragment replaces (``resonance_hz``,
+``noise_std_m_s2``), plus a ``calibration`` record of the sources (file, sha256, estimates).
+:func:`apply_calibration` merges a fragment into a raw sweep config; ``frbd sweep CONFIG
+--calibration FRAGMENT`` and the ``calibration:`` key of a sweep config use it.
+
+Examples
+--------
+>>> import numpy as np
+>>> from frbd_data.recordings import Recording
+>>> rng = np.random.default_rng(0)
+>>> rec = Recording(signal=rng.normal(0, 0.7, 24_000), fs_hz=12_000, speed_rpm=1797,
+...                 bearing="6205-2RS", unit="m/s^2")
+>>> cal = calibrate([rec], n_resonances=0, reference=False)
+>>> round(cal.background_rms_m_s2, 2)
+0.7
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import scipy.signal
+import yaml
+
+from .errors import FrbdError, positive_number
+from .recordings import Recording
+
+__all__ = [
+    "Calibration",
+    "apply_calibration",
+    "calibrate",
+    "load_fragment",
+    "plot_calibration",
+    "write_fragment",
+]
+
+#: Default range of the fault response RMS relative to the background RMS, in dB.
+FAULT_TO_BACKGROUND_DB = (-6.0, 20.0)
+#: Number of bands of the background spectrum (linear in frequency up to fs/2).
+N_BANDS = 96
+_FRAGMENT_KEYS = ("calibration", "sensor", "rig", "axes", "drop_axes")
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """What :func:`calibrate` estimated (SI units), and the fragment it writes."""
+
+    fs_hz: float
+    background_rms_m_s2: float
+    noise_shape_hz: tuple[float, ...]
+    noise_shape_db: tuple[float, ...]
+    resonances_hz: tuple[float, ...]
+    damping_ratios: tuple[float, ...]
+    weights: tuple[float, ...]
+    sources: tuple[dict, ...] = ()
+    reference_response_rms_m_s2: float | None = None
+    fault_to_background_db: tuple[float, float] = FAULT_TO_BACKGROUND_DB
+    noise_spread: float = 1.5
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def gain_range(self) -> tuple[float, float] | None:
+        """(low, high) of the ``gain`` axis, or None without a reference simulation."""
+        r = self.reference_response_rms_m_s2
+        if not r:
+            return None
+        lo_db, hi_db = self.fault_to_background_db
+        base = self.background_rms_m_s2 / r
+        return base * 10 ** (lo_db / 20.0), base * 10 ** (hi_db / 20.0)
+
+    def to_fragment(self) -> dict:
+        """The sweep-config fragment (plain YAML-able dict)."""
+        sensor: dict = {
+            "noise_std_m_s2": _r(self.background_rms_m_s2),
+            "noise_shape_hz": [_r(f) for f in self.noise_shape_hz],
+            "noise_shape_db": [round(float(v), 2) for v in self.noise_shape_db],
+        }
+        if self.resonances_hz:
+            sensor["resonances_hz"] = [_r(f) for f in self.resonances_hz]
+            sensor["damping_ratios"] = [_r(z) for z in self.damping_ratios]
+            sensor["weights"] = [_r(w) for w in self.weights]
+        axes: dict = {}
+        gr = self.gain_range
+        if gr is not None:
+            axes["gain"] = {"low": _r(gr[0]), "high": _r(gr[1]), "scale": "log"}
+        if self.noise_spread > 1:
+            axes["noise_std_m_s2"] = {
+                "low": _r(self.background_rms_m_s2 / self.noise_spread),
+                "high": _r(self.background_rms_m_s2 * self.noise_spread),
+                "scale": "log",
+            }
+        drop = ["resonance_hz"] if self.resonances_hz else []
+        drop.append("noise_std_m_s2")
+        if gr is not None:
+            drop.append("gain")
+        record = {
+            "fs_hz": _r(self.fs_hz),
+            "background_rms_m_s2": _r(self.background_rms_m_s2),
+            "reference_response_rms_m_s2": (
+                None if self.reference_response_rms_m_s2 is None else _r(self.reference_response_rms_m_s2)
+            ),
+            "fault_to_background_db": [float(v) for v in self.fault_to_background_db],
+            "sources": [dict(s) for s in self.sources],
+            "notes": list(self.notes),
+        }
+        return {"calibration": record, "sensor": sensor, "axes": axes, "drop_axes": drop}
+
+    def summary(self) -> str:
+        """A few readable lines."""
+        lines = [
+            f"background: {self.background_rms_m_s2:.4g} m/s^2 RMS at {self.fs_hz:g} Hz "
+            f"from {len(self.sources)} recording(s)"
+        ]
+        for f, z, w in zip(self.resonances_hz, self.damping_ratios, self.weights, strict=True):
+            lines.append(f"resonance {f:7.0f} Hz  zeta {z:.3f}  weight {w:.3f}")
+        if not self.resonances_hz:
+            lines.append("no resonance found: the sensor's transfer path is kept")
+        gr = self.gain_range
+        if gr is not None:
+            lo, hi = self.fault_to_background_db
+            lines.append(
+                f"reference fault response {self.reference_response_rms_m_s2:.4g} m/s^2 RMS -> gain "
+                f"{gr[0]:.3g}..{gr[1]:.3g} (fault {lo:+g}..{hi:+g} dB re background)"
+            )
+        return "\n".join(lines)
+
+
+def _r(v: float) -> float:
+    """Round to 5 significant digits for a readable YAML file."""
+    v = float(v)
+    return 0.0 if v == 0 else float(f"{v:.5g}")
+
+
+def _sha256(path: str | None) -> str | None:
+    if not path or not Path(path).is_file():
+        return None
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _band_spectrum(x: np.ndarray, fs_hz: float, n_bands: int) -> tuple[np.ndarray, np.ndarray]:
+    """Band centres (Hz) and the median Welch PSD in each band ((m/s^2)^2/Hz)."""
+    nper = int(min(len(x), 2 ** int(round(math.log2(fs_hz / 4.0)))))  # ~4 Hz resolution
+    f, p = scipy.signal.welch(x, fs=fs_hz, nperseg=nper, detrend="constant")
+    edges = np.linspace(0.0, fs_hz / 2.0, n_bands + 1)
+    centres = 0.5 * (edges[:-1] + edges[1:])
+    med = np.empty(n_bands)
+    for i in range(n_bands):
+        sel = (f >= edges[i]) & (f < edges[i + 1])
+        med[i] = np.median(p[sel]) if np.any(sel) else np.nan
+    good = np.isfinite(med) & (med > 0)
+    if not np.any(good):
+        raise FrbdError("the recordings have no spectral content to calibrate from (all zero?)")
+    med = np.where(good, med, np.min(med[good]))
+    return centres, med
+
+
+def _resonances(centres, psd, n_resonances: int, min_hz: float, max_hz: float):
+    """The strongest humps of the band spectrum: (f0, zeta, height) sorted by frequency."""
+    db = 10.0 * np.log10(psd)
+    peaks, props = scipy.signal.find_peaks(db, prominence=3.0)
+    keep = [i for i in peaks if min_hz <= centres[i] <= max_hz]
+    keep.sort(key=lambda i: db[i], reverse=True)
+    out = []
+    df = centres[1] - centres[0]
+    for i in keep[:n_resonances]:
+        half = db[i] - 3.0
+        lo = i
+        while lo > 0 and db[lo - 1] > half:
+            lo -= 1
+        hi = i
+        while hi < len(db) - 1 and db[hi + 1] > half:
+            hi += 1
+        # interpolate the -3 dB crossings between bands
+        f1 = centres[lo] - (df * (db[lo] - half) / max(db[lo] - db[lo - 1], 1e-9) if lo > 0 else 0.5 * df)
+        f2 = centres[hi] + (
+            df * (db[hi] - half) / max(db[hi] - db[hi + 1], 1e-9) if hi < len(db) - 1 else 0.5 * df
+        )
+        f0 = float(centres[i])
+        zeta = float(np.clip((f2 - f1) / (2.0 * f0), 0.01, 0.3))
+        out.append((f0, zeta, float(psd[i])))
+    out.sort()
+    return out
+
+
+def calibrate(
+    recordings: Recording | Iterable[Recording],
+    *,
+    fs_hz: float | None = None,
+    n_resonances: int = 3,
+    min_resonance_hz: float = 1000.0,
+    n_bands: int = N_BANDS,
+    fault_to_background_db: tuple[float, float] = FAULT_TO_BACKGROUND_DB,
+    noise_spread: float = 1.5,
+    reference: bool = True,
+    progress: bool = False,
+) -> Calibration:
+    """Estimate the transfer path and background of a machine from its recordings.
+
+    Parameters
+    ----------
+    recordings : Recording or iterable of Recording
+        Acceleration recordings (g or m/s^2) of the machine; healthy ones are enough. All must
+        share one bearing (the reference fault is simulated on it).
+    fs_hz : float, optional
+        Sampling rate of the corpus to generate (recordings are resampled to it first); default
+        the rate of the first recording.
+    n_resonances : int
+        Resonances to estimate (0: keep the sensor's transfer path).
+    min_resonance_hz : float
+        Lowest frequency a transfer-path resonance may have: below it the spectrum of a motor
+        is dominated by shaft and electrical harmonics, not by the path fault impacts ring.
+    n_bands : int
+        Bands of the background spectrum (>= 8).
+    fault_to_background_db : (float, float)
+        Range of the fault response RMS relative to the background RMS written as the ``gain``
+        axis.
+    noise_spread : float
+        The ``noise_std_m_s2`` axis spans level / spread .. level * spread (1: no axis).
+    reference : bool
+        Simulate the reference fault (needed for the ``gain`` axis).
+    progress : bool
+        Unused; kept for a uniform API with the other long-running functions.
+
+    Returns
+    -------
+    Calibration
+
+    Raises
+    ------
+    FrbdError
+        No recordings, a recording that is not an acceleration, too short, mixed bearings, or a
+        bad parameter.
+    """
+    recs = [recordings] if isinstance(recordings, Recording) else list(recordings)
+    if not recs:
+        raise FrbdError("calibrate needs at least one recording")
+    for r in recs:
+        if not isinstance(r, Recording):
+            raise TypeError(f"calibrate() needs Recording objects, got {type(r).__name__}")
+        if r.unit not in ("g", "m/s^2"):
+            raise FrbdError(
+                f"{r.recording_id or r.source_file}: unit {r.unit!r} is not an acceleration (g or m/s^2)"
+            )
+    target = positive_number("fs_hz", fs_hz, "Hz") if fs_hz is not None else float(recs[0].fs_hz)
+    if not isinstance(n_resonances, int) or n_resonances < 0:
+        raise FrbdError(f"n_resonances must be an integer >= 0, got {n_resonances!r}")
+    if not isinstance(n_bands, int) or n_bands < 8:
+        raise FrbdError(f"n_bands must be an integer >= 8, got {n_bands!r}")
+    lo_db, hi_db = (float(v) for v in fault_to_background_db)
+    if not (math.isfinite(lo_db) and math.isfinite(hi_db) and hi_db > lo_db):
+        raise FrbdError(
+            f"fault_to_background_db must be (low, high) with high > low, got {fault_to_background_db}"
+        )
+    if not (math.isfinite(noise_spread) and noise_spread >= 1):
+        raise FrbdError(f"noise_spread must be >= 1, got {noise_spread!r}")
+    bearings = {r.bearing.name for r in recs}
+    if len(bearings) > 1:
+        raise FrbdError(
+            f"the recordings are of different bearings ({', '.join(sorted(bearings))}): calibrate one machine"
+        )
+
+    psds, power, sources = [], [], []
+    for orig in recs:
+        r = orig.in_unit("m/s^2")
+        if r.fs_hz != target:
+            r = r.resample(target)
+        x = np.asarray(r.signal, dtype=float) - float(np.mean(r.signal))
+        if len(x) < int(target / 4):
+            raise FrbdError(
+                f"{r.recording_id or r.source_file}: {len(x)} samples are too short to calibrate (>= 0.25 s)"
+            )
+        centres, psd = _band_spectrum(x, target, n_bands)
+        psds.append(psd)
+        power.append(float(np.mean(x**2)))
+        sources.append(
+            {
+                "recording_id": r.recording_id,
+                "file": Path(r.source_file).name if r.source_file else None,
+                "sha256": _sha256(r.source_file),
+                "fault_type": r.fault_type,
+                "speed_rpm": float(r.speed_rpm),
+                "fs_hz": float(orig.fs_hz),
+                "rms_m_s2": math.sqrt(power[-1]),
+            }
+        )
+    psd = np.exp(np.mean(np.log(np.vstack(psds)), axis=0))  # geometric mean over recordings
+    rms = math.sqrt(float(np.mean(power)))
+    shape_db = 10.0 * np.log10(psd / np.max(psd))  # amplitude spectrum in dB re its maximum
+    res = _resonances(centres, psd, n_resonances, float(min_resonance_hz), 0.45 * target)
+    notes = []
+    if any(r.fault_type not in ("normal", "unknown") for r in recs):
+        notes.append(
+            "some recordings are not healthy: their fault content is part of the background estimate"
+        )
+    if res:
+        f0 = tuple(f for f, _, _ in res)
+        zetas = tuple(z for _, z, _ in res)
+        raw_w = np.array([math.sqrt(h) * 2.0 * z for _, z, h in res])
+        weights = tuple(float(w) for w in raw_w / np.max(raw_w))
+    else:
+        f0 = zetas = weights = ()
+    cal = Calibration(
+        fs_hz=target,
+        background_rms_m_s2=rms,
+        noise_shape_hz=tuple(float(c) for c in centres),
+        noise_shape_db=tuple(float(v) for v in shape_db),
+        resonances_hz=f0,
+        damping_ratios=zetas,
+        weights=weights,
+        sources=tuple(sources),
+        fault_to_background_db=(lo_db, hi_db),
+        noise_spread=float(noise_spread),
+        notes=tuple(notes),
+    )
+    if reference:
+        from dataclasses import replace
+
+        cal = replace(cal, reference_response_rms_m_s2=_reference_response(cal, recs[0]))
+    return cal
+
+
+def _reference_response(cal: Calibration, rec: Recording) -> float:
+    """RMS (m/s^2) of the reference fault through the calibrated path, without noise."""
+    from .defects import Spall
+    from .simulator import Operating, Sensor, simulate
+
+    sensor = Sensor(noise_std_m_s2=0.0)
+    if cal.resonances_hz:
+        sensor = Sensor(
+            resonances_hz=cal.resonances_hz,
+            damping_ratios=cal.damping_ratios,
+            weights=cal.weights,
+            noise_std_m_s2=0.0,
+        )
+    res = simulate(
+        rec.bearing,
+        Operating(speed_rpm=float(rec.speed_rpm)),
+        Spall(location="outer", length_mm=0.36, depth_mm=0.28, edge_radius_mm=0.07, angle_deg=0.0),
+        duration_s=0.5,
+        fs_hz=cal.fs_hz,
+        seed=0,
+        sensor=sensor,
+    )
+    return float(np.sqrt(np.mean(res.acceleration**2)))
+
+
+# ---- fragments -------------------------------------------------------------------------
+def write_fragment(cal: Calibration, path, *, overwrite: bool = False, command: str | None = None) -> Path:
+    """Write the calibration as a YAML sweep-config fragment (refuses to replace a file)."""
+    from .errors import check_output_path
+
+    p = check_output_path(path, overwrite, "calibration fragment", (".yaml", ".yml"))
+    head = [
+        "# frbd calibration fragment: merge into a sweep config with",
+        "#   frbd sweep CONFIG --calibration THIS.yaml --out DIR   (or `calibration: THIS.yaml` in CONFIG)",
+    ]
+    if command:
+        head.append(f"# written by: {command}")
+    text = "\n".join(head) + "\n" + yaml.safe_dump(cal.to_fragment(), sort_keys=False, width=100)
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+def load_fragment(path) -> dict:
+    """Read and check a calibration fragment file."""
+    p = Path(path)
+    if not p.is_file():
+        raise FrbdError(f"calibration fragment {str(p)!r} does not exist")
+    try:
+        data = yaml.safe_load(p.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        raise FrbdError(f"{p}: not valid YAML: {str(exc).splitlines()[0]}") from None
+    return _check_fragment(data, str(p))
+
+
+def _check_fragment(data, source: str) -> dict:
+    if not isinstance(data, Mapping):
+        raise FrbdError(f"{source}: a calibration fragment is a mapping, got {type(data).__name__}")
+    unknown = [k for k in data if k not in _FRAGMENT_KEYS]
+    if unknown:
+        from .errors import UnknownNameError
+
+        raise UnknownNameError("calibration fragment key", str(unknown[0]), list(_FRAGMENT_KEYS))
+    for key in ("sensor", "rig", "axes"):
+        if key in data and not isinstance(data[key], Mapping):
+            raise FrbdError(f"{source}: {key} must be a mapping")
+    if "drop_axes" in data and not isinstance(data["drop_axes"], list):
+        raise FrbdError(f"{source}: drop_axes must be a list of axis names")
+    return dict(data)
+
+
+def apply_calibration(raw_config: Mapping, fragment) -> dict:
+    """A raw sweep config (dict, as read from YAML) with a calibration fragment merged in.
+
+    The fragment's ``sensor`` and ``rig`` entries replace the config's; in every block, the axes
+    named in ``drop_axes`` (and any axis setting a replaced sensor/rig field) are removed and the
+    fragment's ``axes`` are added (in a grid block a range axis gets ``num: 3``). The fragment's
+    ``calibration`` record is kept under the config's ``description``.
+
+    Parameters
+    ----------
+    raw_config : mapping
+        A sweep config before validation.
+    fragment : mapping or path
+        A fragment from :meth:`Calibration.to_fragment` or its YAML file.
+
+    Returns
+    -------
+    dict
+        A new config (the input is not modified).
+    """
+    from .config import axis_paths
+
+    frag = (
+        load_fragment(fragment)
+        if isinstance(fragment, (str, Path))
+        else _check_fragment(fragment, "fragment")
+    )
+    cfg = copy.deepcopy(dict(raw_config))
+    cfg.pop("calibration", None)
+    replaced: set[str] = set()
+    for sec in ("sensor", "rig"):
+        if frag.get(sec):
+            base = dict(cfg.get(sec) or {})
+            base.update(copy.deepcopy(dict(frag[sec])))
+            cfg[sec] = base
+            replaced |= {f"{sec}.{k}" for k in frag[sec]}
+    drop = set(frag.get("drop_axes") or [])
+    add = copy.deepcopy(dict(frag.get("axes") or {}))
+
+    def overridden(name: str) -> bool:
+        if name in drop or name in add:
+            return True
+        try:
+            paths = axis_paths(name)
+        except (KeyError, FrbdError):
+            return False
+        return any(p.split(".")[0] + "." + p.split(".")[1] in replaced for p in paths)
+
+    blocks = cfg.get("sweep")
+    single = isinstance(blocks, Mapping)
+    blocks = [blocks] if single else list(blocks or [])
+    new_blocks = []
+    for b in blocks:
+        b = dict(b)
+        axes = {k: v for k, v in dict(b.get("axes") or {}).items() if not overridden(k)}
+        grid = b.get("method", "grid") == "grid"
+        for k, v in add.items():
+            v = dict(v) if isinstance(v, Mapping) else v
+            if grid and isinstance(v, dict) and "low" in v and "num" not in v:
+                v["num"] = 3
+            axes[k] = v
+        b["axes"] = axes
+        new_blocks.append(b)
+    cfg["sweep"] = new_blocks[0] if single else new_blocks
+    top_axes = {k: v for k, v in dict(cfg.get("axes") or {}).items() if not overridden(k)}
+    if "axes" in cfg:
+        cfg["axes"] = top_axes
+    rec = frag.get("calibration") or {}
+    srcs = ", ".join(str(s.get("file") or s.get("recording_id")) for s in rec.get("sources", []))
+    note = f" [calibrated to {srcs}]" if srcs else " [calibrated]"
+    cfg["description"] = (str(cfg.get("description", "")) + note).strip()
+    return cfg
+
+
+def plot_calibration(cal: Calibration, recordings, path, *, overwrite: bool = False) -> Path:
+    """PNG of the fit: the recordings' Welch PSD, the band background the noise follows and the
+    calibrated transfer path (resonances marked)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .errors import check_output_path
+    from .simulator import Sensor, _transfer_sos
+
+    p = check_output_path(path, overwrite, "plot", (".png",))
+    fig, ax = plt.subplots(figsize=(8, 4), dpi=100)
+    for r in recordings:
+        r = r.in_unit("m/s^2")
+        r = r.resample(cal.fs_hz) if r.fs_hz != cal.fs_hz else r
+        f, pxx = scipy.signal.welch(r.signal - np.mean(r.signal), fs=cal.fs_hz, nperseg=2048)
+        ax.semilogy(f, pxx, lw=0.6, alpha=0.6, label=f"{r.recording_id or 'recording'} (Welch PSD)")
+    shape = 10 ** (np.asarray(cal.noise_shape_db) / 10.0)
+    ax.semilogy(
+        cal.noise_shape_hz,
+        shape * np.median(pxx) / np.median(shape),
+        "k-",
+        lw=1.5,
+        label="background (band median)",
+    )
+    if cal.resonances_hz:
+        s = Sensor(resonances_hz=cal.resonances_hz, damping_ratios=cal.damping_ratios, weights=cal.weights)
+        fr = np.linspace(1.0, cal.fs_hz / 2, 2000)
+        h = np.zeros_like(fr, dtype=complex)
+        for b, a in _transfer_sos(s, cal.fs_hz):
+            h += scipy.signal.freqz(b, a, worN=fr, fs=cal.fs_hz)[1]
+        ax2 = ax.twinx()
+        ax2.plot(fr, np.abs(h), "tab:red", lw=1.0, label="transfer path |H|")
+        ax2.set_ylabel("transfer path gain")
+        for f0 in cal.resonances_hz:
+            ax.axvline(f0, color="tab:red", ls=":", lw=0.8)
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("PSD ((m/s$^2$)$^2$/Hz)")
+    ax.set_title(f"frbd calibrate: background {cal.background_rms_m_s2:.3g} m/s$^2$ RMS")
+    ax.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(p)
+    plt.close(fig)
+    return p

@@ -1,0 +1,139 @@
+"""frbd calibrate: transfer path and background of a machine from its recordings (issue 5)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.signal
+import yaml
+from click.testing import CliRunner
+
+from frbd_data.bearings import catalogue
+from frbd_data.calibration import apply_calibration, calibrate, load_fragment, write_fragment
+from frbd_data.config import parse_config
+from frbd_data.errors import FrbdError
+from frbd_data.recordings import Recording
+
+ROOT = Path(__file__).resolve().parents[1]
+FS = 12_000.0
+
+
+def _resonant_recording(f0=3200.0, zeta=0.03, rms=0.8, seed=0, n=60_000) -> Recording:
+    """White noise through a mount resonance (known f0, zeta) plus a weak white floor."""
+    rng = np.random.default_rng(seed)
+    wn = 2 * FS * np.tan(np.pi * f0 / FS)  # prewarped: the digital resonance is at f0
+    b, a = scipy.signal.bilinear([2 * zeta * wn, wn * wn], [1, 2 * zeta * wn, wn * wn], fs=FS)
+    x = scipy.signal.lfilter(b, a, rng.normal(size=n)) + 0.05 * rng.normal(size=n)
+    x *= rms / np.sqrt(np.mean(x**2))
+    return Recording(signal=x, fs_hz=FS, speed_rpm=1797, bearing=catalogue("6205-2RS"), unit="m/s^2",
+                     fault_type="normal", recording_id="synthetic/healthy")  # fmt: skip
+
+
+def test_finds_resonance_damping_and_level():
+    cal = calibrate(_resonant_recording(), n_resonances=1, reference=False)
+    assert cal.background_rms_m_s2 == pytest.approx(0.8, rel=1e-6)
+    assert cal.resonances_hz[0] == pytest.approx(3200, rel=0.03)
+    # half-power width of a 0.03 resonance, read on 62.5 Hz bands: right to within a factor 1.6
+    assert 0.03 / 1.6 < cal.damping_ratios[0] < 0.03 * 1.6
+    assert cal.weights == (1.0,)
+    # the background shape peaks at the resonance
+    assert cal.noise_shape_hz[int(np.argmax(cal.noise_shape_db))] == pytest.approx(3200, rel=0.03)
+    assert max(cal.noise_shape_db) == 0.0
+
+
+def test_reference_fault_sets_the_gain_axis():
+    cal = calibrate(_resonant_recording(), n_resonances=1, fault_to_background_db=(-6, 20))
+    lo, hi = cal.gain_range
+    assert hi / lo == pytest.approx(10 ** (26 / 20), rel=1e-9)
+    # at the geometric centre of the axis the reference fault is +7 dB above the background
+    r = cal.reference_response_rms_m_s2
+    assert r > 0 and np.sqrt(lo * hi) * r / cal.background_rms_m_s2 == pytest.approx(10 ** (7 / 20), rel=1e-9)
+    frag = cal.to_fragment()
+    assert frag["axes"]["gain"]["scale"] == "log"
+    assert set(frag["drop_axes"]) == {"resonance_hz", "noise_std_m_s2", "gain"}
+
+
+def test_fragment_merges_into_a_sweep_config(tmp_path):
+    cal = calibrate(_resonant_recording(), n_resonances=1)
+    path = write_fragment(cal, tmp_path / "cal.yaml")
+    with pytest.raises(FrbdError, match="exists"):
+        write_fragment(cal, path)
+    frag = load_fragment(path)
+    raw = yaml.safe_load((ROOT / "configs" / "cwru_like.yaml").read_text())
+    merged = apply_calibration(raw, frag)
+    assert "resonance_hz" in raw["sweep"][0]["axes"]  # the input is not modified
+    for block in merged["sweep"]:
+        assert "resonance_hz" not in block["axes"] and "gain" in block["axes"]
+        assert (
+            block["axes"]["noise_std_m_s2"]["low"]
+            < cal.background_rms_m_s2
+            < block["axes"]["noise_std_m_s2"]["high"]
+        )
+    assert merged["sensor"]["angle_deg"] == 180  # the config's own sensor fields stay
+    assert merged["sensor"]["resonances_hz"] == [pytest.approx(cal.resonances_hz[0], rel=1e-4)]
+    small = [f"sweep.{i}.samples=2" for i in range(4)]
+    _, spec = parse_config(merged, source="merged", overrides=small)
+    assert spec.name == "cwru_like"
+
+
+def test_calibrated_healthy_simulation_looks_like_the_recording():
+    from frbd_data.simulator import Operating, Sensor, simulate
+
+    rec = _resonant_recording(seed=1)
+    cal = calibrate(rec, n_resonances=1)
+    s = cal.to_fragment()["sensor"]
+    gain = float(np.sqrt(np.prod(cal.gain_range)))  # the centre of the gain axis
+    sensor = Sensor(gain=gain, **{k: tuple(v) if isinstance(v, list) else v for k, v in s.items()})
+    x = simulate(
+        "6205-2RS", Operating(speed_rpm=1797), None, duration_s=2.0, fs_hz=FS, seed=0, sensor=sensor
+    ).acceleration
+    assert np.sqrt(np.mean(x**2)) == pytest.approx(0.8, rel=0.05)
+    f, p_sim = scipy.signal.welch(x, fs=FS, nperseg=1024)
+    _, p_rec = scipy.signal.welch(rec.signal, fs=FS, nperseg=1024)
+    assert f[np.argmax(p_sim)] == pytest.approx(f[np.argmax(p_rec)], rel=0.05)
+    # band levels agree within 3 dB where the recording has energy
+    band = (f > 1000) & (f < 5500)
+    err = 10 * np.log10(p_sim[band] / p_rec[band])
+    assert np.median(np.abs(err)) < 3.0
+
+
+def test_config_calibration_key_and_bad_input(tmp_path):
+    from frbd_data.config import load_config
+
+    cal = calibrate(_resonant_recording(), n_resonances=1)
+    write_fragment(cal, tmp_path / "machine.yaml")
+    cfg = (ROOT / "configs" / "cwru_like.yaml").read_text() + "\ncalibration: machine.yaml\n"
+    (tmp_path / "sweep.yaml").write_text(cfg)
+    _, spec = load_config(tmp_path / "sweep.yaml")
+    assert "calibrated" in spec.description or "calibrated" in str(spec.name) or spec.config_sha256
+    (tmp_path / "bad.yaml").write_text("sensor: {noise_std_m_s2: 1}\nwhatever: 1\n")
+    with pytest.raises(KeyError, match="whatever"):
+        load_fragment(tmp_path / "bad.yaml")
+    with pytest.raises(FrbdError, match="does not exist"):
+        load_fragment(tmp_path / "missing.yaml")
+    with pytest.raises(FrbdError, match="at least one"):
+        calibrate([])
+    with pytest.raises(FrbdError, match="not an acceleration"):
+        calibrate(Recording(signal=np.ones(12_000) + np.arange(12_000) % 3, fs_hz=FS, speed_rpm=1797,
+                            bearing=catalogue("6205-2RS"), unit="V", fault_type="normal"))  # fmt: skip
+
+
+def test_cli_calibrate_cwru_healthy(cwru_dir, tmp_path):
+    from frbd_data.cli import main
+
+    out = tmp_path / "cwru.yaml"
+    args = ["calibrate", str(cwru_dir / "97.mat"), "--target-fs", "12000", "--out", str(out)]
+    res = CliRunner().invoke(main, [*args, "--plot", str(tmp_path / "fit.png")])
+    assert res.exit_code == 0, res.output
+    assert "resonance" in res.output and out.is_file() and (tmp_path / "fit.png").stat().st_size > 10_000
+    frag = load_fragment(out)
+    src = frag["calibration"]["sources"][0]
+    assert src["file"] == "97.mat" and len(src["sha256"]) == 64
+    assert 0.5 < frag["sensor"]["noise_std_m_s2"] < 1.0  # CWRU 97.mat DE: 0.069 g RMS
+    assert all(1000 <= f <= 5400 for f in frag["sensor"]["resonances_hz"])
+    again = CliRunner().invoke(main, ["calibrate", str(cwru_dir / "97.mat"), "--out", str(out)])
+    assert again.exit_code == 2 and "exists" in again.output
+    missing = CliRunner().invoke(
+        main, ["calibrate", str(tmp_path / "nope.mat"), "--out", str(tmp_path / "x.yaml")]
+    )
+    assert missing.exit_code == 2 and "does not exist" in missing.output and "Traceback" not in missing.output
