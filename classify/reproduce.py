@@ -1124,15 +1124,24 @@ def table4(s: Settings, cwru_root: Path | None = None) -> Item:
     df = pd.DataFrame(rows)
     it.tables["table4_peaks"] = df
     worst = df.loc[df["error_pct"].idxmax()]
+    missing = [f"{r.location} {r.peak}" for r in df.itertuples() if not r.frbd_sim_db >= 6]
     it.claim(
         "Table 4: every envelope peak of the simulation within 7 % of the experiment",
         "all within 7 % (largest: outer fr 6.87 %)",
         f"largest {worst['error_pct']:.2f} % ({worst['location']} {worst['peak']}); "
-        + ", ".join(f"{r.location[0]}:{r.peak} {r.error_pct:.2f} %" for r in df.itertuples()),
-        bool(df["error_pct"].max() < 7.0),
+        + ", ".join(f"{r.location[0]}:{r.peak} {r.error_pct:.2f} %" for r in df.itertuples())
+        + (f"; not a clear line in the simulation: {', '.join(missing)}" if missing else ""),
+        bool(df["error_pct"].max() < 7.0) and not missing,
         "simulated at the CWRU record's measured speed; a peak is the largest SES line within +-3 % of "
-        "k x the "
-        "fault frequency in each signal's diagnoser-selected band",
+        "k x the fault frequency in each signal's diagnoser-selected band, and counts only at >= 6 dB above "
+        "the local floor"
+        + (
+            f"; no clear line in the simulation at {', '.join(missing)}: the model's outer-race response has "
+            "no shaft-rate modulation (no unbalance or run-out; the outer-race defect does not turn), so "
+            "fr is absent from its envelope while the rig's shows it"
+            if missing
+            else ""
+        ),
     )
     fo = df[(df.location == "outer") & (df.peak == "fo")].iloc[0]
     it.claim(
@@ -1142,12 +1151,16 @@ def table4(s: Settings, cwru_root: Path | None = None) -> Item:
         bool(fo["error_pct"] < 0.3),
         "",
     )
-    weak = df[df["cwru_db"] < 6]
-    if len(weak):
+    weak = [
+        f"{r.location} {r.peak} ({who} {db:.1f} dB)"
+        for r in df.itertuples()
+        for who, db in (("frbd", r.frbd_sim_db), ("CWRU", r.cwru_db))
+        if db < 6
+    ]
+    if weak:
         it.notes.append(
-            "CWRU lines less than 6 dB above the local floor (their frequency is the largest bin in the "
-            "search range, not a clear line): "
-            + ", ".join(f"{r.location} {r.peak}" for r in weak.itertuples())
+            "lines less than 6 dB above the local floor (their frequency is the largest bin of the search "
+            "range rather than a clear line): " + ", ".join(weak)
         )
 
     def fig(path: Path) -> None:
