@@ -287,7 +287,11 @@ def test_sensor_gain_and_shaped_noise():
     f = np.fft.rfftfreq(len(x), 1 / 12_000)
     band = (f > 2750) & (f < 3250)
     assert spec[band].sum() > 0.7 * spec.sum()
-    bads = (dict(noise_shape_hz=(0, 100)), dict(noise_shape_hz=(100, 50), noise_shape_db=(0, 0)), dict(gain=-1))
+    bads = (
+        dict(noise_shape_hz=(0, 100)),
+        dict(noise_shape_hz=(100, 50), noise_shape_db=(0, 0)),
+        dict(gain=-1),
+    )
     for bad in bads:
         with pytest.raises(FrbdError):
             Sensor(**bad)
