@@ -274,11 +274,12 @@ def simulate_cmd(
 # ---- commands from other modules (diagnose, evaluate, quickstart, sweep, dataset) ----------
 def _register_commands() -> None:
     from classify import cli as classify_cli
-    from classify import cli_reproduce, quickstart
+    from classify import cli_benchmark, cli_reproduce, quickstart
 
     from . import cli_sweep
 
     classify_cli.register(main)
+    cli_benchmark.register(main)
     quickstart.register(main)
     cli_reproduce.register(main)
     cli_sweep.register(main)
