@@ -113,6 +113,7 @@ def integrate(
     def_rx_outer,
     def_rx_inner,
     def_gate,
+    def_phase,
 ):
     """Integrate the bearing for n_steps of dt_s (kick-drift-kick, see the module docstring).
 
@@ -322,6 +323,14 @@ def integrate(
                     gate = g0 + (def_gate[k0 + 1, d] - g0) * wk
                     cd = def_cos[d] * cphi - def_sin[d] * sphi
                     sd = def_sin[d] * cphi + def_cos[d] * sphi
+                    p0 = def_phase[k0, d]
+                    dp = p0 + (def_phase[k0 + 1, d] - p0) * wk  # spin slip: phase lag of the ball
+                    if dp != 0.0:
+                        cp = math.cos(dp)
+                        sp = math.sin(dp)
+                        tmp = cd * cp - sd * sp
+                        sd = sd * cp + cd * sp
+                        cd = tmp
                     if cd > def_wincos[d]:
                         x = def_arc_radius[d] * math.asin(max(-1.0, min(1.0, sd)))
                         drop += gate * spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_outer[d])

@@ -166,6 +166,7 @@ class ModelConfig(_Strict):
     dt_s: float | None = Field(_default(ModelOptions, "dt_s"), gt=0)
     defect_profile_radius: Literal["ball", "relative"] = _default(ModelOptions, "defect_profile_radius")
     ball_wander: float = Field(_default(ModelOptions, "ball_wander"), ge=0, le=1)
+    ball_spin_slip: float = Field(_default(ModelOptions, "ball_spin_slip"), ge=0, le=1)
 
 
 class RigConfig(_Strict):

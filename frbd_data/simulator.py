@@ -195,7 +195,10 @@ class ModelOptions:
     ball-pass interval the defect is off the contact track (it meets the races only on some
     turns; the gate changes smoothly between intervals). 0 (default) is the fixed spin axis of
     the paper, where a ball defect strikes at every 2xBSF; real ball faults are often far less
-    periodic (Smith & Randall 2015, the CWRU ball records)."""
+    periodic (Smith & Randall 2015, the CWRU ball records). ``ball_spin_slip``: relative
+    random fluctuation of the defective ball's spin speed (std per ball-pass interval, a random
+    walk of its spin phase like the cage slip): balls slip, so a ball defect's impacts drift off
+    the kinematic 2xBSF; 0 (default) is the kinematic spin of the paper."""
 
     races: str = "flexible"
     lubrication: str = "grease"
@@ -209,9 +212,11 @@ class ModelOptions:
     dt_s: float | None = None
     defect_profile_radius: str = "ball"
     ball_wander: float = 0.0
+    ball_spin_slip: float = 0.0
 
     def __post_init__(self):
         _finite("ball_wander", self.ball_wander, lo=0.0, hi=1.0)
+        _finite("ball_spin_slip", self.ball_spin_slip, lo=0.0, hi=1.0)
         if self.defect_profile_radius not in ("ball", "relative"):
             raise FrbdError(
                 f"defect_profile_radius must be 'ball' or 'relative', got {self.defect_profile_radius!r}"
@@ -639,7 +644,7 @@ def simulate(
 
     # ---- random streams (independent children of one seed)
     ss = np.random.SeedSequence(int(seed))
-    rng_slip, rng_noise, rng_wander = (np.random.default_rng(s) for s in ss.spawn(3))
+    rng_slip, rng_noise, rng_wander, rng_spin = (np.random.default_rng(s) for s in ss.spawn(4))
     tail = 64.0 / fs_hz
     t_total = opts.settle_s + duration_s + tail
     n_steps = int(round(t_total * f_int))
@@ -649,6 +654,10 @@ def simulate(
     gate = np.ones((n_knots, len(dlist)))
     if opts.ball_wander > 0:
         gate = (rng_wander.random((n_knots, len(dlist))) >= opts.ball_wander).astype(float)
+    phase = np.zeros((n_knots, len(dlist)))
+    if opts.ball_spin_slip > 0:
+        step_rad = opts.ball_spin_slip * abs(spin_ratio) * omega * slip_dt  # spin angle per interval x slip
+        phase = np.cumsum(rng_spin.normal(0.0, step_rad, size=(n_knots, len(dlist))), axis=0)
     beta = np.arange(b.n_balls) * 2.0 * math.pi / b.n_balls
 
     # initial state: quasi-static shaft displacement, housing deflected by the load
@@ -696,6 +705,7 @@ def simulate(
         lin["i_inner"],
         *defs,
         gate,
+        phase,
     )
     if not np.all(np.isfinite(acc)):
         raise FrbdError("the integration diverged (non-finite acceleration); reduce dt_s or check parameters")

@@ -27,7 +27,7 @@ def reference_integrate(
     k_total, r0_m, a0_m, axial_m, kappa_tab, film_tab, cehl_tab, eta_over_omega,
     n_outer, n_inner, i_outer, i_inner,
     def_type, def_cos, def_sin, def_half, def_depth, def_edge, def_ball, def_wincos,
-    def_arc_radius, def_rx_outer, def_rx_inner, def_gate,
+    def_arc_radius, def_rx_outer, def_rx_inner, def_gate, def_phase,
 ):  # fmt: skip
     n_lin = lin_minv.shape[0]
     nb = beta_cos.shape[0]
@@ -87,7 +87,7 @@ def reference_integrate(
                     x = def_arc_radius[d] * wrap(psi - d_ang[d] - theta)
                     drop += spall_drop_m(x, 2 * def_half[d], def_depth[d], def_edge[d], def_rx_inner[d])
                 elif def_type[d] == BALL and def_ball[d] == j:
-                    phi = d_ang[d] + spin_ratio * theta
+                    phi = d_ang[d] + spin_ratio * theta + np.interp(t, knot_t, def_phase[:, d])
                     gate = np.interp(t, knot_t, def_gate[:, d])
                     drop += gate * spall_drop_m(
                         def_arc_radius[d] * wrap(phi),

@@ -255,6 +255,20 @@ def test_ball_wander_gates_the_defect():
         ModelOptions(ball_wander=1.5)
 
 
+def test_ball_spin_slip_smears_the_2xbsf_family():
+    kw = dict(duration_s=1.0, fs_hz=12_000, seed=1, sensor=QUIET)
+    fixed = simulate(B, Operating(), BALL, ModelOptions(), **kw).acceleration
+    zero = simulate(B, Operating(), BALL, ModelOptions(ball_spin_slip=0.0), **kw).acceleration
+    slipping = simulate(B, Operating(), BALL, ModelOptions(ball_spin_slip=0.3), **kw).acceleration
+    assert np.array_equal(fixed, zero)
+    # the impacts keep their energy, their 2xBSF periodicity is gone
+    assert rms(slipping) == pytest.approx(rms(fixed), rel=0.3)
+    f2 = 2 * F.bsf_hz
+    assert peak_near(*ses(slipping, 12_000), f2)[1] < 0.7 * peak_near(*ses(fixed, 12_000), f2)[1]
+    o = simulate(B, Operating(), OUTER, ModelOptions(ball_spin_slip=0.3), **kw).acceleration
+    assert np.array_equal(o, simulate(B, Operating(), OUTER, ModelOptions(), **kw).acceleration)
+
+
 def test_kernel_matches_reference_with_wandering_ball(monkeypatch):
     from reference_model import reference_integrate
 
@@ -262,7 +276,7 @@ def test_kernel_matches_reference_with_wandering_ball(monkeypatch):
         bearing=B, operating=Operating(), defects=Spall("ball", 0.3, 0.4, 0.15, angle_deg=170),
         duration_s=0.02, fs_hz=12_000, seed=2, outputs=True, sensor=QUIET,
     )  # fmt: skip
-    model = ModelOptions("rigid", settle_s=0.0, ball_wander=0.5)
+    model = ModelOptions("rigid", settle_s=0.0, ball_wander=0.5, ball_spin_slip=0.3)
     fast = simulate(model=model, **kw)
     monkeypatch.setattr(sim, "_INTEGRATOR", reference_integrate)
     slow = simulate(model=model, **kw)
