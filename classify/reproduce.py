@@ -1259,7 +1259,8 @@ def diagnosis_comparison(benchmark_dir: Path | None = None) -> Item:
         it.claim(
             c,
             p_nn,
-            f"sim_to_real: {kind} {n or 'none'} {_fmt(a)}, best neural {nnn or 'none'} {_fmt(nn)}",
+            f"sim_to_real: {'rule-based' if kind == 'rules' else 'best model-based'} {n or 'none'} "
+            f"{_fmt(a)}, best neural {nnn or 'none'} {_fmt(nn)}",
             ok,
             why,
         )
