@@ -1003,6 +1003,8 @@ def _execute(
     if cfg.ablation.enabled:
         abl = cfg.ablation
         abl_names = [n for n in abl.classifiers if classifiers is None or n in classifiers]
+        if not abl_names:
+            run.notes.append("ablation skipped: none of its classifiers was asked for (--classifiers)")
         if abl_names:
             base_cfg = abl.config or s2r.config
             base_cal = abl.calibration if abl.config else (abl.calibration or s2r.calibration)
