@@ -88,7 +88,7 @@ class Calibration:
     sources: tuple[dict, ...] = ()
     reference_response_rms_m_s2: float | None = None
     fault_to_background_db: tuple[float, float] = FAULT_TO_BACKGROUND_DB
-    noise_spread: float = 1.5
+    noise_spread: float = 1.2
     notes: tuple[str, ...] = field(default_factory=tuple)
 
     @property
@@ -227,7 +227,7 @@ def calibrate(
     min_resonance_hz: float = 1000.0,
     n_bands: int = N_BANDS,
     fault_to_background_db: tuple[float, float] = FAULT_TO_BACKGROUND_DB,
-    noise_spread: float = 1.5,
+    noise_spread: float = 1.2,
     reference: bool = True,
     progress: bool = False,
 ) -> Calibration:
@@ -252,7 +252,9 @@ def calibrate(
         Range of the fault response RMS relative to the background RMS written as the ``gain``
         axis.
     noise_spread : float
-        The ``noise_std_m_s2`` axis spans level / spread .. level * spread (1: no axis).
+        The ``noise_std_m_s2`` axis spans level / spread .. level * spread (1: no axis); the
+        default 1.2 (+-1.6 dB) lets the healthy level vary a little from run to run without
+        overlapping the weakest faults.
     reference : bool
         Simulate the reference fault (needed for the ``gain`` axis).
     progress : bool

@@ -276,8 +276,9 @@ def _register_commands() -> None:
     from classify import cli as classify_cli
     from classify import cli_benchmark, cli_reproduce, quickstart
 
-    from . import cli_sweep
+    from . import cli_calibrate, cli_sweep
 
+    cli_calibrate.register(main)
     classify_cli.register(main)
     cli_benchmark.register(main)
     quickstart.register(main)

@@ -52,6 +52,13 @@ def register(main) -> None:
         help="Range of the simulated fault response RMS re the background RMS (dB), as the gain axis.",
     )
     @click.option(
+        "--noise-spread",
+        type=click.FloatRange(min=1.0),
+        default=1.2,
+        show_default=True,
+        help="The noise_std_m_s2 axis spans level/SPREAD .. level*SPREAD (1: fixed level).",
+    )
+    @click.option(
         "--plot", type=click.Path(path_type=Path, dir_okay=False), default=None, help="PNG of the fit."
     )
     @click.option("--overwrite", is_flag=True, help="Replace an existing --out / --plot file.")
@@ -68,6 +75,7 @@ def register(main) -> None:
         n_resonances,
         min_resonance_hz,
         fault_db,
+        noise_spread,
         plot,
         overwrite,
         as_json,
@@ -93,6 +101,7 @@ def register(main) -> None:
             n_resonances=n_resonances,
             min_resonance_hz=min_resonance_hz,
             fault_to_background_db=tuple(fault_db),
+            noise_spread=noise_spread,
         )
         command = "frbd calibrate " + " ".join(shlex.quote(a) for a in sys.argv[2:])
         write_fragment(cal, out, overwrite=overwrite, command=command)
