@@ -137,3 +137,24 @@ def test_cli_calibrate_cwru_healthy(cwru_dir, tmp_path):
         main, ["calibrate", str(tmp_path / "nope.mat"), "--out", str(tmp_path / "x.yaml")]
     )
     assert missing.exit_code == 2 and "does not exist" in missing.output and "Traceback" not in missing.output
+
+
+def test_shipped_rig_config_and_calibration_build():
+    from frbd_data.config import load_config
+    from frbd_data.sweep import expand
+
+    _, spec = load_config(
+        ROOT / "configs" / "cwru_rig.yaml", calibration=ROOT / "configs" / "cwru_calibration.yaml"
+    )
+    sims = expand(spec)
+    assert len(sims) == 1000
+    frag = load_fragment(ROOT / "configs" / "cwru_calibration.yaml")
+    assert frag["calibration"]["sources"][0]["file"] == "97.mat"
+    lo, hi = frag["axes"]["gain"]["low"], frag["axes"]["gain"]["high"]
+    for block in spec.blocks:
+        names = {a.name for a in block.axes}
+        assert {"gain", "noise_std_m_s2", "axial_load_n"} <= names and "resonance_hz" not in names
+    for sim in sims[::97]:
+        assert sim.case.sensor.resonances_hz == tuple(frag["sensor"]["resonances_hz"])
+        assert lo <= sim.case.sensor.gain <= hi
+        assert 50 <= sim.case.operating.axial_load_n <= 300
