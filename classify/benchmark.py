@@ -762,6 +762,10 @@ class _Runner:
 
     def add(self, scenario: str, classifier: str, ev: Evaluation, *, fold_of=None, **extra) -> dict:
         r = {"scenario": scenario, "classifier": classifier, **scores(ev), **extra}
+        r["groups"] = [
+            {k: (v.item() if isinstance(v, np.generic) else v) for k, v in g.items()}
+            for g in ev.groups().to_dict("records")
+        ]
         r["per_recording"] = _per_recording(ev, fold_of)
         self.results.append(r)
         return r
@@ -1214,6 +1218,23 @@ def report_markdown(out: Mapping) -> str:
             for c in clfs
         ]
         lines.append(f"| {s} | {n} | " + " | ".join(cells) + " |")
+    groups = [g["group"] for r in res if r["scenario"] == "sim_to_real" for g in r.get("groups", [])]
+    groups = list(dict.fromkeys(groups))
+    if groups:
+        s2r = [by[("sim_to_real", c)] for c in clfs if ("sim_to_real", c) in by]
+        lines += [
+            "",
+            "## sim_to_real by CWRU group (correct / n)",
+            "",
+            "| group | " + " | ".join(r["classifier"] for r in s2r) + " |",
+            "|---|" + "---:|" * len(s2r),
+        ]
+        for gname in groups:
+            cells = []
+            for r in s2r:
+                g = next((g for g in r.get("groups", []) if g["group"] == gname), None)
+                cells.append("" if g is None else f"{g['correct']}/{g['n']} = {100 * g['accuracy']:.1f} %")
+            lines.append(f"| {gname} | " + " | ".join(cells) + " |")
     lines += ["", "## Scenarios", ""]
     grouped = {}
     for s in scenarios:
