@@ -8,6 +8,8 @@ classifier of the config (:mod:`classify.models`):
 * ``fault_size_split``, ``load_split``, ``recording_split``: real-to-real without leakage, the
   folds of :func:`real_splits` (no ``bearing_id`` and no recording on both sides of any fold,
   checked by :func:`check_no_leakage` before any training);
+* ``sim_to_real_uncalibrated`` (with a ``calibration``): the feature models trained on the same
+  sweep without the calibration fragment, for comparison.
 * ``noise_snr_<dB>``: the ``sim_to_real`` models (and the rules) on the real windows with white
   noise added at each SNR (relative to each window's power, seeded);
 * ``ablation_<races>_<lubrication>``: the feature models trained on each of the paper's four
@@ -84,6 +86,10 @@ _TORCH_NAMES = ("cnn_raw", "cnn_envelope")
 
 SPLIT_NOTES = {
     "sim_to_real": "trained on the simulated corpus only (no real data), tested on every real recording.",
+    "sim_to_real_uncalibrated": (
+        "as sim_to_real, on the same sweep simulated without the calibration fragment (the model's "
+        "default transfer path and noise): what the calibration is worth."
+    ),
     "fault_size_split": (
         "leave-one-fault-size-out: each fold tests every fault recording of one size and trains on the "
         "other sizes; pooled over the folds (each fault recording tested once). Fault size is part of "
@@ -125,6 +131,11 @@ class CorpusConfig(_Strict):
     config: str = Field(description="sweep YAML, relative to the benchmark config's folder")
     calibration: str | None = Field(None, description="calibration fragment YAML (frbd calibrate)")
     set: dict[str, Any] = Field(default_factory=dict, description="sweep overrides {path: value}")
+    uncalibrated: list[str] = Field(
+        default_factory=lambda: ["tree", "logistic", "forest", "svm"],
+        description="with a calibration: these classifiers are also trained on the same corpus "
+        "without it (scenario sim_to_real_uncalibrated); [] to skip",
+    )
 
 
 class AblationConfig(_Strict):
@@ -935,6 +946,31 @@ def _execute(
             bar.update()
     del sim_w
     run.timings["sim_to_real"] = time.perf_counter() - t0
+
+    # the same corpus without the calibration: what the calibration is worth
+    unc = [n for n in s2r.uncalibrated if n in names and n != "rules"] if s2r.calibration else []
+    if unc:
+        t0 = time.perf_counter()
+        unc_path = run.corpus("sim_to_real_uncalibrated", s2r.config, None, s2r.set)
+        unc_w = run.corpus_windows(unc_path)
+        with run.bar(len(unc), "sim_to_real_uncalibrated") as bar:
+            for n in unc:
+                bar.set_postfix_str(n)
+                t1 = time.perf_counter()
+                clf = run.make(n).fit(unc_w)
+                fit_s = time.perf_counter() - t1
+                ev = run.evaluate(clf, real)
+                run.add(
+                    "sim_to_real_uncalibrated",
+                    n,
+                    ev,
+                    n_train_windows=len(unc_w),
+                    fit_s=fit_s,
+                    test_s=ev.wall_time_s,
+                )
+                bar.update()
+        del unc_w
+        run.timings["sim_to_real_uncalibrated"] = time.perf_counter() - t0
 
     # noise robustness
     if cfg.noise.enabled:

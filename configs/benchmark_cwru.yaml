@@ -6,6 +6,7 @@
 #   frbd benchmark configs/benchmark_cwru.yaml --report out/quick --quick        # < 90 s
 # Paths are relative to this file's folder. The simulated corpora are cached in REPORT/sims
 # (or `cache:`) and reused on a rerun when the config, the frbd code and the checksums match.
+# No real data trains any sim_to_real model: the calibration reads only the healthy 97.mat.
 name: benchmark_cwru
 description: >-
   CWRU drive-end 6205-2RS at 12 kHz: 60 fault records (0.007-0.028 in, loads 0-3 hp) and the
@@ -25,10 +26,10 @@ classifiers:                       # name: parameters (classify.models defaults 
   cnn_raw: {max_epochs: 12, patience: 3}
   cnn_envelope: {max_epochs: 12, patience: 3}
 sim_to_real:
-  config: cwru_like.yaml
-  # calibration: cwru_calibration.yaml   # the rig calibration of `frbd calibrate` (frbd_data.calibration);
-  #                                      # off until it exists: a calibration: without it is an error
-  set: {}                          # sweep overrides, as `frbd sweep --set`: {path: value}
+  config: cwru_rig.yaml              # cwru_like + wave-spring axial preload + ball spin slip
+  calibration: cwru_calibration.yaml # `frbd calibrate 97.mat --target-fs 12000`: the healthy record only
+  set: {}                            # sweep overrides, as `frbd sweep --set`: {path: value}
+  uncalibrated: [tree, logistic, forest, svm]   # also trained on cwru_rig without the calibration
 ablation:                          # the corpus of sim_to_real (same calibration and set) in each variant
   variants: [rigid_dry, rigid_grease, flexible_dry, flexible_grease]
   classifiers: [tree, logistic, forest, svm]
