@@ -1193,6 +1193,37 @@ def plot_confusion(result: Mapping, path: Path) -> Path:
     return path
 
 
+def plot_summary(out: Mapping, path: Path) -> Path:
+    """PNG of the summary table: per-recording accuracy of every scenario (rows) and classifier
+    (columns), coloured from 0 to 1, empty where a classifier was not run."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    res = out["results"]
+    scen = list(dict.fromkeys(r["scenario"] for r in res))
+    clfs = [c for c in CLASSIFIER_NAMES if any(r["classifier"] == c for r in res)]
+    acc = np.full((len(scen), len(clfs)), np.nan)
+    for r in res:
+        if r.get("accuracy") is not None:
+            acc[scen.index(r["scenario"]), clfs.index(r["classifier"])] = float(r["accuracy"])
+    fig, ax = plt.subplots(figsize=(1.0 * len(clfs) + 2.6, 0.32 * len(scen) + 1.2), dpi=100)
+    ax.imshow(np.ma.masked_invalid(acc), cmap="RdYlGn", vmin=0.0, vmax=1.0, aspect="auto")
+    for i in range(len(scen)):
+        for j in range(len(clfs)):
+            if np.isfinite(acc[i, j]):
+                ax.text(j, i, f"{acc[i, j]:.2f}", ha="center", va="center", fontsize=8)
+    ax.set_xticks(range(len(clfs)), clfs, fontsize=8)
+    ax.set_yticks(range(len(scen)), scen, fontsize=8)
+    ax.xaxis.tick_top()
+    ax.set_title(f"{out.get('name', 'benchmark')}: accuracy per recording", fontsize=9, pad=18)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
 def _scenario_note(scen: str) -> str:
     if scen.startswith("noise_snr_"):
         return SPLIT_NOTES["noise"]
@@ -1350,12 +1381,13 @@ def report_markdown(out: Mapping) -> str:
 
 
 def write_report(out: Mapping, report_dir: Path, *, overwrite: bool = False) -> None:
-    """Write ``results.json``, ``report.md`` and ``confusion/*.png`` into ``report_dir``."""
+    """Write ``results.json``, ``report.md``, ``summary.png`` and ``confusion/*.png`` into ``report_dir``."""
     report_dir = Path(report_dir)
     _check_report_dir(report_dir, overwrite)
     cdir = report_dir / "confusion"
     cdir.mkdir(parents=True, exist_ok=True)
     for r in out["results"]:
         plot_confusion(r, cdir / f"{r['scenario']}__{r['classifier']}.png")
+    plot_summary(out, report_dir / "summary.png")
     _atomic_write(report_dir / "results.json", json.dumps(_json_safe(dict(out)), indent=1) + "\n")
     _atomic_write(report_dir / "report.md", report_markdown(out))

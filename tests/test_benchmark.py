@@ -36,6 +36,7 @@ needs_cwru = pytest.mark.skipif(
 )
 SCENARIOS = {
     "sim_to_real",
+    "sim_to_real_uncalibrated",
     "fault_size_split",
     "load_split",
     "recording_split",
@@ -129,6 +130,13 @@ def test_quick_report_files(quick):
         png = out / "confusion" / f"{r['scenario']}__{r['classifier']}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
     assert (out / "models" / "sim_to_real_tree.joblib").is_file()
+    assert (out / "summary.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # the uncalibrated comparison trains the feature models only, on a corpus of its own
+    unc = {r["classifier"] for r in res["results"] if r["scenario"] == "sim_to_real_uncalibrated"}
+    assert unc == {"tree", "logistic", "forest", "svm"}
+    corpora = res["corpora"]
+    names = {c["name"]: c for c in (corpora.values() if isinstance(corpora, dict) else corpora)}
+    assert names["sim_to_real"]["config_sha256"] != names["sim_to_real_uncalibrated"]["config_sha256"]
 
 
 @needs_cwru
@@ -300,6 +308,8 @@ def write_config(tmp_path, **changes) -> Path:
     data = yaml.safe_load(CONFIG.read_text())
     data["root"] = str(CWRU)
     data["sim_to_real"]["config"] = str(REPO / "configs" / "cwru_like.yaml")
+    if data["sim_to_real"].get("calibration"):
+        data["sim_to_real"]["calibration"] = str(REPO / "configs" / data["sim_to_real"]["calibration"])
     for k, v in changes.items():
         if v is None:
             data.pop(k, None)
