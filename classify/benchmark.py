@@ -262,13 +262,10 @@ def load_benchmark_config(config) -> tuple[BenchmarkConfig, Path, str]:
     if isinstance(config, Mapping):
         data, base, source = dict(config), Path.cwd(), "benchmark config"
     else:
+        from frbd_data.config import read_yaml
+
         p = Path(config)
-        if not p.is_file():
-            raise FrbdError(f"benchmark config '{p}' does not exist")
-        try:
-            data = yaml.safe_load(p.read_text(encoding="utf-8"))
-        except yaml.YAMLError as exc:
-            raise FrbdError(f"{p}: not valid YAML: {str(exc).splitlines()[0]}") from None
+        data = read_yaml(p, "benchmark config")
         base, source = p.resolve().parent, str(p)
     if not isinstance(data, Mapping):
         raise FrbdError(f"{source}: a benchmark config is a mapping, got {type(data).__name__}")
@@ -597,14 +594,11 @@ def _set_items(values: Mapping[str, Any]) -> list[str]:
 
 
 def _corpus_spec(config_path: Path, calibration: Path | None, overrides: Mapping[str, Any], source: str):
-    from frbd_data.config import parse_config
+    from frbd_data.config import parse_config, read_yaml
 
     if not config_path.is_file():
         raise FrbdError(f"{source}: sweep config '{config_path}' does not exist")
-    try:
-        raw = yaml.safe_load(config_path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        raise FrbdError(f"{config_path}: not valid YAML: {str(exc).splitlines()[0]}") from None
+    raw = read_yaml(config_path, "sweep config")
     if calibration is not None:
         try:
             cal = importlib.import_module("frbd_data.calibration")

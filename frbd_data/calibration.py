@@ -402,14 +402,9 @@ def write_fragment(cal: Calibration, path, *, overwrite: bool = False, command: 
 
 def load_fragment(path) -> dict:
     """Read and check a calibration fragment file."""
-    p = Path(path)
-    if not p.is_file():
-        raise FrbdError(f"calibration fragment {str(p)!r} does not exist")
-    try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        raise FrbdError(f"{p}: not valid YAML: {str(exc).splitlines()[0]}") from None
-    return _check_fragment(data, str(p))
+    from .config import read_yaml
+
+    return _check_fragment(read_yaml(path, "calibration fragment"), str(path))
 
 
 def _check_fragment(data, source: str) -> dict:

@@ -1009,6 +1009,26 @@ def parse_config(
     return cfg, spec
 
 
+def read_yaml(path, what: str):
+    """The content of a YAML file, or a one-line :class:`FrbdError` naming ``what`` and the file
+    (missing, unreadable, invalid YAML with its line, empty)."""
+    p = Path(path)
+    if not p.is_file():
+        raise FrbdError(f"{what} {str(p)!r} does not exist")
+    try:
+        data = yaml.safe_load(p.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise FrbdError(f"{p}: not a text file") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise FrbdError(f"{p}:{where}: not valid YAML: {problem}") from None
+    if data is None:
+        raise FrbdError(f"{p}: empty file")
+    return data
+
+
 def load_config(path, overrides: Iterable[str] = (), calibration=None) -> tuple[SweepConfig, SweepSpec]:
     """Read a sweep YAML file, merge a calibration fragment, apply ``--set KEY=VALUE`` overrides,
     validate and build it.
@@ -1018,17 +1038,7 @@ def load_config(path, overrides: Iterable[str] = (), calibration=None) -> tuple[
     :func:`frbd_data.calibration.apply_calibration`.
     """
     p = Path(path)
-    if not p.is_file():
-        raise FrbdError(f"sweep config {str(p)!r} does not exist")
-    try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" line {mark.line + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise FrbdError(f"{p}:{where}: not valid YAML: {problem}") from None
-    if data is None:
-        raise FrbdError(f"{p}: empty file")
+    data = read_yaml(p, "sweep config")
     if isinstance(data, Mapping) and (calibration is not None or "calibration" in data):
         from .calibration import apply_calibration
 
