@@ -1199,7 +1199,8 @@ def diagnosis_comparison(benchmark_dir: Path | None = None) -> Item:
     """Sec. 3.3: rule-based and model-based diagnosis against the neural networks, with and without
     lubrication in the training simulations, read from a ``frbd benchmark`` report's ``results.json``.
 
-    Scenario ``sim_to_real`` (classifiers trained on the FRBD-with-grease ``cwru_like`` corpus, tested
+    Scenario ``sim_to_real`` (classifiers trained on the FRBD-with-grease corpus of the benchmark
+    config, ``configs/cwru_rig.yaml`` calibrated to the rig in ``configs/benchmark_cwru.yaml``, tested
     on the CWRU drive-end records) gives rule-based (``rules``) and model-based (the feature models
     trained on simulations: tree, logistic, forest, svm) against the neural networks (``cnn_*``);
     ``ablation_flexible_grease`` against ``ablation_flexible_dry`` (and the rigid pair) gives the
@@ -1211,7 +1212,10 @@ def diagnosis_comparison(benchmark_dir: Path | None = None) -> Item:
         "Sec. 3.3: with lubrication in the training simulations, model-based diagnosis is at least as "
         "accurate as the neural networks (CWRU)"
     )
-    c_lub = "Sec. 3.3: lubrication in the training simulations helps the model-based diagnosis"
+    c_lub = (
+        "Sec. 3.3: lubrication in the training simulations (flexible races, the FRBD model) helps the "
+        "model-based diagnosis"
+    )
     p_nn = "with lubrication the fault recognition accuracy is no less than that of neural network methods"
     p_lub = "the advantage holds especially for the case with lubrication"
     if benchmark_dir is None:
@@ -1271,18 +1275,24 @@ def diagnosis_comparison(benchmark_dir: Path | None = None) -> Item:
         pairs.append((races, g, gn, d, dn))
     g, d = pairs[0][1], pairs[0][3]
     ok2 = bool(np.isfinite(g) and np.isfinite(d) and g >= d)
+    rg, rd = pairs[1][1], pairs[1][3]
+    rigid_note = ""
+    if np.isfinite(rg) and np.isfinite(rd) and rd > rg:
+        rigid_note = "; with rigid races the dry simulations score higher, so the effect is not general"
     it.claim(
         c_lub,
         p_lub,
         "; ".join(f"{r}: grease {_fmt(gg)} ({gn}), dry {_fmt(dd)} ({dn})" for r, gg, gn, dd, dn in pairs)
         + " (best model-based accuracy by training variant)",
         ok2,
-        ""
-        if ok2
-        else (
-            "the ablation scenarios are missing from results.json"
-            if not (np.isfinite(g) and np.isfinite(d))
-            else "training on the dry flexible-race simulations scores higher"
+        (
+            rigid_note.lstrip("; ")
+            if ok2
+            else (
+                "the ablation scenarios are missing from results.json"
+                if not (np.isfinite(g) and np.isfinite(d))
+                else "training on the dry flexible-race simulations scores higher"
+            )
         ),
     )
 
