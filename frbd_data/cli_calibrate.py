@@ -34,7 +34,14 @@ def register(main) -> None:
         default=None,
         help="Sampling rate in Hz of the corpus to generate [the first recording's].",
     )
-    @click.option("--resonances", "n_resonances", type=click.IntRange(0, 8), default=3, show_default=True)
+    @click.option(
+        "--resonances",
+        "n_resonances",
+        type=click.IntRange(0, 8),
+        default=3,
+        show_default=True,
+        help="Transfer-path resonances to estimate (0: keep the sensor's).",
+    )
     @click.option(
         "--min-resonance-hz",
         type=float,
