@@ -229,7 +229,6 @@ def calibrate(
     fault_to_background_db: tuple[float, float] = FAULT_TO_BACKGROUND_DB,
     noise_spread: float = 1.2,
     reference: bool = True,
-    progress: bool = False,
 ) -> Calibration:
     """Estimate the transfer path and background of a machine from its recordings.
 
@@ -257,8 +256,6 @@ def calibrate(
         overlapping the weakest faults.
     reference : bool
         Simulate the reference fault (needed for the ``gain`` axis).
-    progress : bool
-        Unused; kept for a uniform API with the other long-running functions.
 
     Returns
     -------
