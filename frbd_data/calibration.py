@@ -74,6 +74,19 @@ __all__ = [
 FAULT_TO_BACKGROUND_DB = (-6.0, 20.0)
 #: Number of bands of the background spectrum (linear in frequency up to fs/2).
 N_BANDS = 96
+#: Domain randomisation of the transfer path (``randomise=True``): each fitted resonance
+#: frequency, damping ratio and weight becomes an axis spanning value / spread .. value * spread
+#: (log-uniform). Chosen from physics and the healthy record's own fit, never from a fault record:
+#: * frequency 1.25 (+-25 %, about +-2 dB in hump position): a housing/mount resonance moves with
+#:   mounting torque, temperature, load and the accelerometer's stud; another motor of the same
+#:   frame has its humps elsewhere by that much (and the half-power fit of a 62.5 Hz-band
+#:   spectrum is itself only good to about one band at 3 kHz, 2 %);
+#: * damping ratio 2 (a factor of 2 each way): the half-power width of a hump in a Welch
+#:   median spectrum is uncertain by that much (bands of 62.5 Hz against widths of 120-330 Hz),
+#:   and structural damping of bolted joints varies by about 2x between assemblies;
+#: * weight 2: relative heights of the humps change with the sensor's position and the load path;
+#: the noise level spread (``noise_spread``) and the fault-to-background range stay as given.
+RANDOMISE_SPREADS = {"resonances_hz": 1.25, "damping_ratios": 2.0, "weights": 2.0}
 
 
 @dataclass(frozen=True)
@@ -93,6 +106,10 @@ class Calibration:
     noise_spread: float = 1.2
     notes: tuple[str, ...] = field(default_factory=tuple)
     skipped: tuple[dict, ...] = ()
+    #: Spreads of the transfer-path axes (:data:`RANDOMISE_SPREADS`), empty: the fitted path fixed.
+    randomise: tuple[tuple[str, float], ...] = ()
+    #: Part of every recording used, as fractions (start, end) of its length.
+    part: tuple[float, float] = (0.0, 1.0)
 
     @property
     def gain_range(self) -> tuple[float, float] | None:
@@ -125,6 +142,14 @@ class Calibration:
                 "high": _r(self.background_rms_m_s2 * self.noise_spread),
                 "scale": "log",
             }
+        if self.resonances_hz:
+            for key, spread in self.randomise:
+                values = getattr(self, key)
+                for i, v in enumerate(values):
+                    hi = v * spread
+                    if key == "damping_ratios":
+                        hi = min(hi, 0.5)
+                    axes[f"sensor.{key}.{i}"] = {"low": _r(v / spread), "high": _r(hi), "scale": "log"}
         drop = ["resonance_hz"] if self.resonances_hz else []
         drop.append("noise_std_m_s2")
         if gr is not None:
@@ -136,6 +161,8 @@ class Calibration:
                 None if self.reference_response_rms_m_s2 is None else _r(self.reference_response_rms_m_s2)
             ),
             "fault_to_background_db": [float(v) for v in self.fault_to_background_db],
+            **({"part": [float(v) for v in self.part]} if self.part != (0.0, 1.0) else {}),
+            **({"randomise": dict(self.randomise)} if self.randomise else {}),
             "sources": [dict(s) for s in self.sources],
             "skipped": [dict(s) for s in self.skipped],
             "notes": list(self.notes),
@@ -253,6 +280,8 @@ def calibrate(
     reference: bool = True,
     on_error: str = "raise",
     skipped: Iterable = (),
+    part: tuple[float, float] = (0.0, 1.0),
+    randomise: bool = False,
 ) -> Calibration:
     """Estimate the transfer path and background of a machine from its recordings.
 
@@ -287,6 +316,12 @@ def calibrate(
         reason in ``Calibration.skipped`` and the notes.
     skipped : iterable of LoadFailure or dict
         Recordings the caller could not load (``frbd calibrate``): recorded in ``skipped`` too.
+    part : (float, float)
+        Use only this part of every recording, as fractions of its length: ``(0, 0.5)``
+        calibrates on the first half and leaves the second half as an unseen test record.
+    randomise : bool
+        Domain randomisation: write the fitted resonances, damping ratios and weights as axes
+        spanning :data:`RANDOMISE_SPREADS` around the fit instead of fixed values.
 
     Returns
     -------
@@ -325,6 +360,9 @@ def calibrate(
         )
     if not (math.isfinite(noise_spread) and noise_spread >= 1):
         raise FrbdError(f"noise_spread must be >= 1, got {noise_spread!r}")
+    p0, p1 = (float(v) for v in part)
+    if not (0.0 <= p0 < p1 <= 1.0):
+        raise FrbdError(f"part must be (start, end) fractions with 0 <= start < end <= 1, got {tuple(part)}")
     bearings = {r.bearing.name for r in recs}
     if len(bearings) > 1:
         raise FrbdError(
@@ -341,6 +379,11 @@ def calibrate(
                 raise FrbdError(f"{name}: unit {orig.unit!r} is not an acceleration (g or m/s^2)")
             fs = float(orig.fs_hz) if target is None else target
             r = orig.in_unit("m/s^2")
+            if (p0, p1) != (0.0, 1.0):
+                from dataclasses import replace as _replace
+
+                n = len(r.signal)
+                r = _replace(r, signal=np.asarray(r.signal)[int(round(p0 * n)) : int(round(p1 * n))])
             if r.fs_hz != fs:
                 r = r.resample(fs)
             x = np.asarray(r.signal, dtype=float) - float(np.mean(r.signal))
@@ -366,6 +409,7 @@ def calibrate(
                 "speed_rpm": float(r.speed_rpm),
                 "fs_hz": float(orig.fs_hz),
                 "rms_m_s2": math.sqrt(power[-1]),
+                **({"part": [p0, p1]} if (p0, p1) != (0.0, 1.0) else {}),
             }
         )
     if not used:
@@ -407,6 +451,8 @@ def calibrate(
         noise_spread=float(noise_spread),
         notes=tuple(notes),
         skipped=tuple(skips),
+        randomise=tuple(RANDOMISE_SPREADS.items()) if randomise else (),
+        part=(p0, p1),
     )
     if reference:
         from dataclasses import replace

@@ -198,7 +198,7 @@ def test_quick_report_files(quick):
     for r in res["results"]:
         png = out / "confusion" / f"{r['scenario']}__{r['classifier']}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
-    assert (out / "models" / "sim_to_real_tree.joblib").is_file()
+    assert (out / "models" / "sim_to_real_tree.skops").is_file()
     assert (out / "summary.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # the uncalibrated comparison trains the feature models only, on a corpus of its own
     unc = {r["classifier"] for r in res["results"] if r["scenario"] == "sim_to_real_uncalibrated"}
@@ -271,7 +271,7 @@ def test_evaluate_accepts_the_benchmark_model_file(quick, tmp_path):
     for n in (105, 130, 118):
         shutil.copy(CWRU / f"{n}.mat", root / f"{n}.mat")
     code, stdout, stderr = run(
-        ["evaluate", "cwru", root, "--classifier", out / "models" / "sim_to_real_logistic.joblib", "--json"]
+        ["evaluate", "cwru", root, "--classifier", out / "models" / "sim_to_real_logistic.skops", "--json"]
     )
     assert code == 0, stderr
     d = json.loads(stdout)

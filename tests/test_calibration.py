@@ -175,3 +175,51 @@ def test_shipped_rig_config_and_calibration_build():
         assert sim.case.sensor.resonances_hz == tuple(frag["sensor"]["resonances_hz"])
         assert lo <= sim.case.sensor.gain <= hi
         assert 50 <= sim.case.operating.axial_load_n <= 300
+
+
+def test_part_uses_only_that_part_of_each_recording():
+    rec = _resonant_recording(n=60_000)
+    half = calibrate(rec, n_resonances=1, reference=False, part=(0.0, 0.5))
+    x = rec.signal[:30_000]
+    assert half.background_rms_m_s2 == pytest.approx(float(np.std(x)), rel=1e-9)
+    assert half.sources[0]["part"] == [0.0, 0.5]
+    assert half.to_fragment()["calibration"]["part"] == [0.0, 0.5]
+    other = calibrate(rec, n_resonances=1, reference=False, part=(0.5, 1.0))
+    assert other.background_rms_m_s2 == pytest.approx(float(np.std(rec.signal[30_000:])), rel=1e-9)
+    assert "part" not in calibrate(rec, n_resonances=1, reference=False).sources[0]
+    for bad in ((0.5, 0.5), (-0.1, 0.5), (0.2, 1.5)):
+        with pytest.raises(FrbdError, match="part must be"):
+            calibrate(rec, part=bad)
+
+
+def test_randomise_writes_transfer_path_axes_around_the_fit(tmp_path):
+    from frbd_data.calibration import RANDOMISE_SPREADS
+    from frbd_data.datasets.sweep import expand
+
+    cal = calibrate(_resonant_recording(), n_resonances=1, randomise=True)
+    axes = cal.to_fragment()["axes"]
+    f0, z0, w0 = cal.resonances_hz[0], cal.damping_ratios[0], cal.weights[0]
+    s = RANDOMISE_SPREADS
+    assert axes["sensor.resonances_hz.0"]["low"] == pytest.approx(f0 / s["resonances_hz"], rel=1e-4)
+    assert axes["sensor.resonances_hz.0"]["high"] == pytest.approx(f0 * s["resonances_hz"], rel=1e-4)
+    assert axes["sensor.damping_ratios.0"]["low"] == pytest.approx(z0 / s["damping_ratios"], rel=1e-4)
+    assert axes["sensor.weights.0"]["high"] == pytest.approx(w0 * s["weights"], rel=1e-4)
+    assert "sensor.resonances_hz.0" not in calibrate(_resonant_recording(), n_resonances=1).to_fragment()["axes"]
+    # merged into a sweep, every simulated case draws its own transfer path inside those ranges
+    raw = yaml.safe_load((ROOT / "configs" / "cwru_dr.yaml").read_text())
+    merged = apply_calibration(raw, write_fragment(cal, tmp_path / "dr.yaml"))
+    _, spec = parse_config(merged, source="merged", overrides=[f"sweep.{i}.samples=5" for i in range(4)])
+    freqs = [sim.case.sensor.resonances_hz[0] for sim in expand(spec)]
+    assert len(set(freqs)) == len(freqs) == 20
+    assert all(f0 / 1.25 * 0.9999 <= f <= f0 * 1.25 * 1.0001 for f in freqs)
+
+
+def test_shipped_domain_randomised_fragments_are_from_the_first_half_of_97():
+    """configs/cwru_dr_calibration_{de,fe}.yaml: `frbd calibrate 97.mat --channel DE|FE --part 0 0.5
+    --randomise`: the healthy record's first half only; its second half is the benchmark's normal test."""
+    for ch in ("de", "fe"):
+        frag = load_fragment(ROOT / "configs" / f"cwru_dr_calibration_{ch}.yaml")
+        (src,) = frag["calibration"]["sources"]
+        assert src["file"] == "97.mat" and src["part"] == [0.0, 0.5]
+        assert src["recording_id"] == f"cwru/97/{ch.upper()}"
+        assert any(k.startswith("sensor.resonances_hz.") for k in frag["axes"])

@@ -129,7 +129,7 @@ def test_every_classical_model_fits_predicts_explains(name, fitted, windows):
 @pytest.mark.parametrize("name", ["rules", *FEATURE_MODELS])
 def test_save_load_gives_identical_predictions(name, fitted, windows, tmp_path):
     m = fitted[name]
-    path = save_model(m, tmp_path / f"{name}.joblib")
+    path = save_model(m, tmp_path / f"{name}.skops")
     back = load_model(path)
     assert type(back) is type(m) and back.name == name
     np.testing.assert_array_equal(back.predict(windows), m.predict(windows))
@@ -144,27 +144,85 @@ def test_training_is_deterministic(windows):
 
 
 def test_model_file_errors(fitted, tmp_path):
-    path = save_model(fitted["tree"], tmp_path / "m.joblib")
+    path = save_model(fitted["tree"], tmp_path / "m.skops")
     with pytest.raises(FrbdError, match="exists; not overwritten"):
         save_model(fitted["tree"], path)
     save_model(fitted["logistic"], path, overwrite=True)
     assert load_model(path).name == "logistic"
+    with pytest.raises(FrbdError, match="saved as a .skops file"):
+        save_model(fitted["tree"], tmp_path / "m.joblib")
     with pytest.raises(FrbdError, match="does not exist"):
-        load_model(tmp_path / "missing.joblib")
-    junk = tmp_path / "junk.joblib"
-    junk.write_bytes(b"not a pickle at all")
+        load_model(tmp_path / "missing.skops")
+    junk = tmp_path / "junk.skops"
+    junk.write_bytes(b"PK\x03\x04 not a zip at all")
     with pytest.raises(FrbdError, match="not a readable frbd model file"):
         load_model(junk)
-    import joblib
+    import skops.io as sio
 
-    foreign = tmp_path / "foreign.joblib"
-    joblib.dump({"some": "dict"}, foreign)
-    with pytest.raises(FrbdError, match="not an frbd model file"):
+    foreign = tmp_path / "foreign.skops"
+    sio.dump({"some": "dict"}, foreign)
+    with pytest.raises(FrbdError, match="not a readable frbd model file"):
         load_model(foreign)
     with pytest.raises(FrbdError, match="not trained"):
         make_model("tree").predict_proba(_one_window(fitted))
     with pytest.raises(FrbdError, match="folder"):
-        save_model(fitted["tree"], tmp_path / "no" / "m.joblib")
+        save_model(fitted["tree"], tmp_path / "no" / "m.skops")
+
+
+class _Payload:
+    """Unpickling this calls ``pathlib.Path.touch`` on the marker: the code a crafted pickle runs."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return (Path.touch, (Path(self.marker),))
+
+
+def test_crafted_pickle_does_not_run_its_payload(fitted, tmp_path):
+    import pickle
+
+    marker = tmp_path / "payload_ran"
+    evil = tmp_path / "evil.joblib"
+    evil.write_bytes(pickle.dumps({"frbd_model_format": 1, "x": _Payload(marker)}))
+    pickle.loads(evil.read_bytes())  # the payload works: unpickling runs it
+    assert marker.exists()
+    marker.unlink()
+    for suffix in (".joblib", ".skops"):  # refused by its content, whatever its name
+        path = evil.rename(evil.with_suffix(suffix))
+        with pytest.raises(FrbdError, match="--trust-pickle") as exc:
+            load_model(path)
+        assert "\n" not in str(exc.value)
+        assert not marker.exists()
+        evil = path
+    # a skops file holding a type frbd does not use is refused before anything is built
+    import skops.io as sio
+
+    odd = tmp_path / "odd.skops"
+    sio.dump({"frbd_json": "{}", "estimator": _Payload(marker)}, odd)
+    with pytest.raises(FrbdError, match="refused"):
+        load_model(odd)
+    assert not marker.exists()
+    # trusted on purpose, an old format-1 pickle model still loads
+    import joblib
+
+    old = tmp_path / "old.joblib"
+    m = fitted["tree"]
+    joblib.dump(
+        {
+            "frbd_model_format": 1,
+            "class": "classify.models.classifiers:TreeModel",
+            "name": "tree",
+            "state": m.get_state(),
+            "versions": {},
+            "training": {},
+        },
+        old,
+    )
+    with pytest.raises(FrbdError, match="refused"):
+        load_model(old)
+    back = load_model(old, trust_pickle=True)
+    assert back.explain() == m.explain()
 
 
 def _one_window(fitted):
@@ -190,18 +248,18 @@ def test_evaluate_recordings_with_a_model(fitted, tiny):
 
 
 def test_cli_train_evaluate_sim_and_errors(tiny, tmp_path):
-    out = tmp_path / "tree.joblib"
+    out = tmp_path / "tree.skops"
     res = run("train", "tree", tiny, "--out", out, "--window-s", 0.5, "--param", "max_depth=3", "--json")
     d = json.loads(res.output)
     assert d["n_windows"] == 48 and d["params"]["max_depth"] == 3 and d["class_counts"]["outer"] == 12
     assert out.is_file() and "|---" in d["explain"]
     res = run("train", "tree", tiny, "--out", out, ok=False)
     assert res.exit_code == 2 and "exists; not overwritten" in res.output
-    res = run("train", "tre", tiny, "--out", tmp_path / "x.joblib", ok=False)
+    res = run("train", "tre", tiny, "--out", tmp_path / "x.skops", ok=False)
     assert res.exit_code == 2 and "Did you mean 'tree'" in res.output
-    res = run("train", "tree", tiny, "--out", tmp_path / "x.joblib", "--param", "depth=3", ok=False)
+    res = run("train", "tree", tiny, "--out", tmp_path / "x.skops", "--param", "depth=3", ok=False)
     assert res.exit_code == 2 and "unknown tree parameter 'depth'" in res.output
-    text = run("train", "logistic", tiny, "--out", tmp_path / "lr.joblib", "--window-s", 0.5).output
+    text = run("train", "logistic", tiny, "--out", tmp_path / "lr.skops", "--window-s", 0.5).output
     assert "training accuracy" in text and "intercept" in text
     ev = json.loads(run("evaluate", "sim", tiny, "--classifier", out, "--json").output)
     assert ev["n_recordings"] == 24 and ev["accuracy"] == 1.0  # its own training signals: 24/24
@@ -210,12 +268,12 @@ def test_cli_train_evaluate_sim_and_errors(tiny, tmp_path):
     assert ev["settings"]["window_s"] == 0.5 and ev["per_recording"][0]["n_windows"] == 2
     res = run("evaluate", "sim", tiny, "--classifier", "svm", ok=False)
     assert res.exit_code == 2 and "frbd train svm" in res.output
-    res = run("evaluate", "sim", tiny, "--classifier", tmp_path / "nope.joblib", ok=False)
+    res = run("evaluate", "sim", tiny, "--classifier", tmp_path / "nope.skops", ok=False)
     assert res.exit_code == 2 and "does not exist" in res.output
-    junk = tmp_path / "junk.joblib"
+    junk = tmp_path / "junk.skops"
     junk.write_text("hello")
     res = run("evaluate", "sim", tiny, "--classifier", junk, ok=False)
-    assert res.exit_code == 2 and "not a readable frbd model file" in res.output
+    assert res.exit_code == 2 and "not a .skops or .safetensors model file" in res.output
 
 
 @needs_cwru(97, 105, 118, 130)
@@ -224,7 +282,7 @@ def test_cli_evaluate_real_cwru_with_a_trained_model(tiny, tmp_path):
     root.mkdir()
     for n in (97, 105, 118, 130):  # normal (48 kHz, resampled), IR007, B007, OR007@6
         (root / f"{n}.mat").symlink_to(CWRU / f"{n}.mat")
-    model = tmp_path / "forest.joblib"
+    model = tmp_path / "forest.skops"
     run("train", "forest", tiny, "--out", model, "--param", "n_estimators=20")
     d = json.loads(run("evaluate", "cwru", root, "--classifier", model, "--json").output)
     assert d["n_recordings"] == 4 and d["settings"]["classifier"] == "forest"
@@ -264,7 +322,7 @@ def test_cli_evaluate_generic_parquet_folder(tiny, tmp_path):
             12000,
         ]
         run("simulate", *args, "--out", root / f"{defect}.parquet")
-    model = tmp_path / "logistic.joblib"
+    model = tmp_path / "logistic.skops"
     run("train", "logistic", tiny, "--out", model)
     d = json.loads(run("evaluate", "generic", root, "--classifier", model, "--json").output)
     assert [r["file"] for r in d["per_recording"]] == ["inner.parquet", "none.parquet"]

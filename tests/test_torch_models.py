@@ -108,6 +108,28 @@ def test_state_roundtrip_gives_identical_predictions(fitted, windows, name):
     assert m2.explain() == m.explain()
 
 
+@pytest.mark.parametrize("name", MODELS)
+def test_safetensors_model_file_roundtrip(fitted, windows, name, tmp_path):
+    """save_model writes the weights as safetensors and the rest as JSON in its header;
+    load_classifier reads it without unpickling anything."""
+    import json
+
+    from safetensors import safe_open
+
+    from classify.models.classifiers import load_classifier, save_model
+
+    m = fitted[name]
+    path = save_model(m, tmp_path / f"{m.name}.safetensors")
+    with safe_open(str(path), framework="pt") as fh:
+        meta = json.loads(fh.metadata()["frbd_json"])
+        assert set(fh.keys()) == set(m.net_.state_dict())  # noqa: SIM118
+    assert meta["name"] == m.name and meta["state"]["classes_"] == list(m.classes_)
+    back = load_classifier(path)
+    np.testing.assert_array_equal(back.predict_proba(windows), m.predict_proba(windows))
+    with pytest.raises(FrbdError, match="saved as a .safetensors file"):
+        save_model(m, tmp_path / "x.skops")
+
+
 def test_envelope_state_keeps_preprocessing(fitted):
     st = fitted["CnnEnvelopeModel"].get_state()["preprocessing"]
     assert st["kind"] == "order_envelope_spectrum" and len(st["mean"]) == st["n_orders"] == 384

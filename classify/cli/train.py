@@ -15,7 +15,7 @@ from frbd_data.errors import FrbdError, check_output_path
 @click.argument("name")
 @click.argument("dataset", type=click.Path(path_type=Path))
 @click.option(
-    "--out", type=click.Path(path_type=Path, dir_okay=False), required=True, help="Model file to write."
+    "--out", type=click.Path(path_type=Path, dir_okay=False), required=True, help="Model file to write: .skops (tree, logistic, forest, svm, rules) or .safetensors (the CNNs).",
 )
 @click.option("--window-s", type=float, default=1.0, show_default=True, help="Window in s.")
 @click.option(
@@ -30,7 +30,8 @@ from frbd_data.errors import FrbdError, check_output_path
 def train(name, dataset, out, window_s, params, overwrite, as_json):
     """Train classifier NAME (tree, logistic, forest, svm, cnn_raw, cnn_envelope; rules learns
     nothing) on the labelled signals of DATASET, a folder written by ``frbd sweep``, and write
-    it to --out (a pickle: load only model files you trust).
+    it to --out: a skops file (.skops) for the scikit-learn models, a safetensors file
+    (.safetensors) for the CNNs, with the metadata as JSON; both load without running code.
 
     Prints the training size, time, per-class counts, training accuracy and what the model
     learned (the tree's rules, the logistic coefficients with feature names ...).
@@ -43,6 +44,13 @@ def train(name, dataset, out, window_s, params, overwrite, as_json):
     check_output_path(out, overwrite, "model file")
     kw = _parse_params(params)
     model = make_model(name, **kw)
+    from classify.models.classifiers import model_suffix
+
+    if Path(out).suffix.lower() != model_suffix(model):
+        raise FrbdError(
+            f"--out '{out}': a {model.name} model is saved as a {model_suffix(model)} file, "
+            f"not '{Path(out).suffix or '(no extension)'}'"
+        )
     t0 = time.perf_counter()
     w = dataset_windows(dataset, window_s)
     t_read = time.perf_counter() - t0

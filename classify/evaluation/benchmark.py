@@ -1041,11 +1041,11 @@ def _execute(
             else:
                 clf = run.make(n).fit(sim_w)
                 fit_s = time.perf_counter() - t1
-                from classify.models.classifiers import save_model
+                from classify.models.classifiers import model_suffix, save_model
 
                 save_model(
                     clf,
-                    models_dir / f"sim_to_real_{n}.joblib",
+                    models_dir / f"sim_to_real_{n}{model_suffix(clf)}",
                     overwrite=True,
                     training={"dataset": str(s2r_path), "window_s": cfg.window_s},
                 )

@@ -16,8 +16,10 @@ _EXPORTS = {
         for name in (
             "CLASSIFIER_NAMES",
             "WindowModel",
+            "load_classifier",
             "load_model",
             "make_model",
+            "model_suffix",
             "model_class",
             "physics_features",
             "read_model_file",

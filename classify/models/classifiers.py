@@ -17,9 +17,11 @@ window is analysed at its own sampling rate, shaft speed and bearing), with labe
   asked for).
 
 Every model is seeded (``random_state``) and deterministic. :func:`save_model` writes one file
-(a joblib pickle of the model's state, its class and the package versions) and
-:func:`load_model` reads it back. **Model files are pickles: load only files you trust**, since
-unpickling can run arbitrary code.
+that is safe to share: a skops file (``.skops``) for the scikit-learn models, a safetensors
+file (``.safetensors``) for the torch networks, the metadata (class, parameters, classes,
+feature names, window, versions) as plain JSON inside. :func:`load_classifier` (alias
+:func:`load_model`) reads it back without running code from the file; an old pickle (joblib)
+model file is refused with a one-line error unless ``trust_pickle=True``.
 
 Examples
 --------
@@ -54,8 +56,10 @@ __all__ = [
     "SvmModel",
     "TreeModel",
     "WindowModel",
+    "load_classifier",
     "load_model",
     "make_model",
+    "model_suffix",
     "physics_features",
     "save_model",
 ]
@@ -63,7 +67,7 @@ __all__ = [
 #: Every classifier name, in results and on the command line.
 CLASSIFIER_NAMES: tuple[str, ...] = ("rules", "tree", "logistic", "forest", "svm", "cnn_raw", "cnn_envelope")
 #: Format version of the model files written by :func:`save_model`.
-MODEL_FORMAT = 1
+MODEL_FORMAT = 2
 _TORCH_CLASSES = {"cnn_raw": "CnnRawModel", "cnn_envelope": "CnnEnvelopeModel"}
 
 
@@ -576,16 +580,50 @@ def _versions() -> dict:
     return v
 
 
-def save_model(model: WindowModel, path, *, overwrite: bool = False, training: Mapping | None = None) -> Path:
-    """Write a trained model to one file (joblib pickle), atomically.
+#: File extension of the scikit-learn (and rules) models: a skops file (``skops.io``).
+SKOPS_SUFFIX = ".skops"
+#: File extension of the torch networks: safetensors weights, metadata as JSON in its header.
+TORCH_SUFFIX = ".safetensors"
+#: Extensions of the format-1 pickle (joblib) model files, read only with ``trust_pickle``.
+PICKLE_SUFFIXES = (".joblib", ".pkl", ".pickle")
+#: Types inside frbd's skops files that skops does not trust by default: the scikit-learn
+#: internals of the tree, forest and calibrated SVM. Anything else in a file is refused.
+SKOPS_TRUSTED = (
+    "sklearn.calibration._CalibratedClassifier",
+    "sklearn.calibration._SigmoidCalibration",
+    "sklearn.tree._tree.Tree",
+)
+_TORCH_MODULE = "classify.models.neural"
 
-    The file holds ``{"frbd_model_format": 1, "class": "module:QualName", "name", "state"
-    (model.get_state()), "versions", "training"}``.
+
+def model_suffix(model) -> str:
+    """The file extension a model is saved with: ``.safetensors`` for the torch networks,
+    ``.skops`` for the others."""
+    return TORCH_SUFFIX if type(model).__module__ == _TORCH_MODULE else SKOPS_SUFFIX
+
+
+def _json_default(obj):
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    raise TypeError(f"{type(obj).__name__} is not JSON data")
+
+
+def save_model(model: WindowModel, path, *, overwrite: bool = False, training: Mapping | None = None) -> Path:
+    """Write a trained model to one file that is safe to share, atomically.
+
+    scikit-learn models (and the rules) go to a skops file (``.skops``, :mod:`skops.io`: loading
+    it builds only known types) holding the fitted estimator and ``frbd_json``, the metadata as a
+    JSON string; the torch networks to a safetensors file (``.safetensors``: tensors only) with
+    the metadata as JSON in its header. The metadata: ``{"frbd_model_format": 2, "class":
+    "module:QualName", "name", "state" (model.get_state() without the estimator or weights),
+    "versions", "training"}``.
 
     Parameters
     ----------
     model : WindowModel
-    path : path of the file (its folder must exist)
+    path : path of the file (its folder must exist), with the extension of :func:`model_suffix`
     overwrite : bool
         Replace an existing file (otherwise a FrbdError).
     training : mapping, optional
@@ -595,7 +633,7 @@ def save_model(model: WindowModel, path, *, overwrite: bool = False, training: M
     -------
     Path
     """
-    import joblib
+    import json
 
     if not isinstance(model, WindowModel) and not all(
         hasattr(model, a) for a in ("name", "get_state", "predict", "predict_proba")
@@ -604,18 +642,39 @@ def save_model(model: WindowModel, path, *, overwrite: bool = False, training: M
     p = check_output_path(path, overwrite, "model file")
     if p.is_dir():
         raise FrbdError(f"model file '{p}' is a folder")
+    want = model_suffix(model)
+    if p.suffix.lower() != want:
+        raise FrbdError(
+            f"model file '{p}': a {model.name} model is saved as a {want} file, not "
+            f"'{p.suffix or '(no extension)'}' (pickle files are no longer written)"
+        )
     cls = type(model)
-    payload = {
+    state = dict(model.get_state())
+    estimator = state.pop("estimator", None)
+    weights = state.pop("state_dict", None)
+    meta = {
         "frbd_model_format": MODEL_FORMAT,
         "class": f"{cls.__module__}:{cls.__qualname__}",
         "name": model.name,
-        "state": model.get_state(),
+        "state": state,
         "versions": _versions(),
         "training": {**(getattr(model, "training_", None) or {}), **dict(training or {})},
     }
+    text = json.dumps(meta, default=_json_default)
     tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
     try:
-        joblib.dump(payload, tmp, compress=3)
+        if want == TORCH_SUFFIX:
+            import io
+
+            import torch
+            from safetensors.torch import save_file
+
+            sd = torch.load(io.BytesIO(weights), map_location="cpu", weights_only=True)
+            save_file({k: v.contiguous() for k, v in sd.items()}, str(tmp), metadata={"frbd_json": text})
+        else:
+            import skops.io as sio
+
+            sio.dump({"frbd_json": text, "estimator": estimator}, tmp)
         check_output_path(p, overwrite, "model file")  # again: it may have appeared meanwhile
         os.replace(tmp, p)
     finally:
@@ -624,9 +683,42 @@ def save_model(model: WindowModel, path, *, overwrite: bool = False, training: M
     return p
 
 
-def read_model_file(path) -> dict:
-    """The raw payload of a model file (checked), without rebuilding the model."""
-    import joblib
+def _file_kind(p: Path) -> str:
+    """'skops' (a zip), 'safetensors' (8-byte header length, then JSON) or 'other'."""
+    with open(p, "rb") as fh:
+        head = fh.read(9)
+    if head[:4] == b"PK\x03\x04":
+        return "skops"
+    if len(head) == 9 and head[8:9] == b"{":
+        return "safetensors"
+    return "other"
+
+
+def _check_payload(p: Path, payload, formats: tuple[int, ...]) -> dict:
+    if not isinstance(payload, dict) or "frbd_model_format" not in payload:
+        raise FrbdError(f"'{p}' is not an frbd model file (write one with frbd train)")
+    if payload["frbd_model_format"] not in formats:
+        raise FrbdError(
+            f"'{p}' has model format {payload['frbd_model_format']!r}; this frbd reads format "
+            f"{' or '.join(str(f) for f in formats)}"
+        )
+    return payload
+
+
+def read_model_file(path, *, trust_pickle: bool = False) -> dict:
+    """The payload of a model file (checked), without rebuilding the model.
+
+    A skops or safetensors file (format 2) is read without running any code it could hold: skops
+    builds only known scikit-learn / numpy types (and :data:`SKOPS_TRUSTED`), safetensors holds
+    tensors and a JSON header. A pickle (joblib, format 1) can run arbitrary code when it is
+    read, so it is refused with a one-line error unless ``trust_pickle`` is True.
+
+    Returns
+    -------
+    dict
+        The metadata, with ``state["estimator"]`` (skops) or ``state["tensors"]`` (safetensors).
+    """
+    import json
 
     p = Path(path)
     if not p.exists():
@@ -634,30 +726,73 @@ def read_model_file(path) -> dict:
     if not p.is_file():
         raise FrbdError(f"model file '{p}' is not a file")
     try:
+        kind = _file_kind(p)
+    except OSError as exc:
+        raise FrbdError(f"model file '{p}' cannot be read ({exc.strerror or type(exc).__name__})") from None
+    if kind == "skops":
+        import skops.io as sio
+
+        try:
+            untrusted = [t for t in sio.get_untrusted_types(file=p) if t not in SKOPS_TRUSTED]
+        except Exception as exc:  # noqa: BLE001 - any failure to parse is "not a model file"
+            raise FrbdError(f"'{p}' is not a readable frbd model file ({type(exc).__name__})") from None
+        if untrusted:
+            raise FrbdError(
+                f"'{p}' holds types an frbd model does not use ({', '.join(untrusted[:3])}); refused"
+            )
+        try:
+            obj = sio.load(p, trusted=list(SKOPS_TRUSTED))
+            payload = json.loads(obj["frbd_json"])
+        except Exception as exc:  # noqa: BLE001
+            raise FrbdError(f"'{p}' is not a readable frbd model file ({type(exc).__name__})") from None
+        payload = _check_payload(p, payload, (MODEL_FORMAT,))
+        payload["state"]["estimator"] = obj.get("estimator")
+        return payload
+    if kind == "safetensors":
+        try:
+            from safetensors import safe_open
+        except ImportError as exc:
+            raise FrbdError(
+                f"'{p}' is a torch model: it needs torch and safetensors (pip install torch==2.13.0, "
+                f"then pip install -e '.[nn]'): {exc}"
+            ) from None
+        try:
+            with safe_open(str(p), framework="pt") as fh:
+                payload = json.loads((fh.metadata() or {})["frbd_json"])
+                tensors = {k: fh.get_tensor(k) for k in fh.keys()}  # noqa: SIM118
+        except Exception as exc:  # noqa: BLE001
+            raise FrbdError(f"'{p}' is not a readable frbd model file ({type(exc).__name__})") from None
+        payload = _check_payload(p, payload, (MODEL_FORMAT,))
+        payload["state"]["tensors"] = tensors
+        return payload
+    if not trust_pickle:
+        raise FrbdError(
+            f"'{p}' is not a .skops or .safetensors model file; if it is an old pickle (joblib) model, "
+            "loading it can run any code it holds: refused (retrain it, or pass --trust-pickle if you "
+            "trust its source)"
+        )
+    import joblib
+
+    try:
         payload = joblib.load(p)
     except Exception as exc:  # noqa: BLE001 - any unpickling failure is "not a model file"
         raise FrbdError(f"'{p}' is not a readable frbd model file ({type(exc).__name__})") from None
-    if not isinstance(payload, dict) or "frbd_model_format" not in payload:
-        raise FrbdError(f"'{p}' is not an frbd model file (write one with frbd train)")
-    if payload["frbd_model_format"] != MODEL_FORMAT:
-        raise FrbdError(
-            f"'{p}' has model format {payload['frbd_model_format']!r}; this frbd reads format {MODEL_FORMAT}"
-        )
-    return payload
+    return _check_payload(p, payload, (1,))
 
 
-def load_model(path) -> WindowModel:
-    """Read a model written by :func:`save_model`.
+def load_classifier(path, *, trust_pickle: bool = False) -> WindowModel:
+    """Read a model written by :func:`save_model` (``.skops`` or ``.safetensors``) safely.
 
-    Model files are pickles: **load only files you trust** (unpickling can run code).
+    A pickle (joblib) model file of format 1 is refused with a one-line error unless
+    ``trust_pickle`` is True (unpickling can run any code the file holds).
 
     Raises
     ------
     FrbdError
-        Missing, unreadable or foreign file, unknown format version, or a class that cannot be
-        imported.
+        Missing, unreadable or foreign file, a pickle without ``trust_pickle``, types skops does
+        not trust, unknown format version, or a class that cannot be imported.
     """
-    payload = read_model_file(path)
+    payload = read_model_file(path, trust_pickle=trust_pickle)
     spec = str(payload.get("class", ""))
     mod_name, _, qual = spec.partition(":")
     if not mod_name.startswith("classify.") or not qual:
@@ -668,10 +803,18 @@ def load_model(path) -> WindowModel:
             obj = getattr(obj, part)
     except (ImportError, AttributeError) as exc:
         raise FrbdError(f"'{path}': cannot import model class {spec!r} ({exc})") from None
+    if not (isinstance(obj, type) and hasattr(obj, "from_state")):
+        raise FrbdError(f"'{path}': model class {spec!r} is not an frbd classifier")
     try:
         model = obj.from_state(payload["state"])
-    except (KeyError, TypeError) as exc:
+    except (KeyError, TypeError, ValueError) as exc:
         raise FrbdError(f"'{path}': damaged model state ({type(exc).__name__}: {exc})") from None
     model.training_ = {**(getattr(model, "training_", None) or {}), **payload.get("training", {})}
     model.file_versions_ = payload.get("versions", {})
     return model
+
+
+def load_model(path, *, trust_pickle: bool = False) -> WindowModel:
+    """:func:`load_classifier` (the name ``frbd evaluate`` and ``frbd diagnose`` call): a
+    ``.skops`` / ``.safetensors`` model file, a pickle only with ``trust_pickle=True``."""
+    return load_classifier(path, trust_pickle=trust_pickle)

@@ -634,7 +634,10 @@ class _TorchWindowModel:
             model.n_epochs_ = len(model.history_)
             model.train_s_ = float(tr["train_s"])
             model._set_training_summary()
-            sd = torch.load(io.BytesIO(state["state_dict"]), map_location="cpu", weights_only=True)
+            if "tensors" in state:  # from a safetensors file (classify.models.load_classifier)
+                sd = dict(state["tensors"])
+            else:
+                sd = torch.load(io.BytesIO(state["state_dict"]), map_location="cpu", weights_only=True)
         except (KeyError, TypeError, ValueError) as exc:
             raise FrbdError(f"saved {cls.name} model is incomplete or damaged: {exc}") from None
         with _torch_settings(model.n_threads):

@@ -68,6 +68,21 @@ __all__ = ["calibrate"]
     show_default=True,
     help="The noise_std_m_s2 axis spans level/SPREAD .. level*SPREAD (1: fixed level).",
 )
+@click.option(
+    "--part",
+    nargs=2,
+    type=click.FloatRange(0.0, 1.0),
+    default=(0.0, 1.0),
+    show_default=True,
+    metavar="START END",
+    help="Use only this part of every recording, as fractions of its length (0 0.5: the first half).",
+)
+@click.option(
+    "--randomise",
+    is_flag=True,
+    help="Domain randomisation: write the fitted resonances, damping ratios and weights as axes "
+    "around the fit (frequency x/1.25..x1.25, damping and weight x/2..x2).",
+)
 @click.option("--plot", type=click.Path(path_type=Path, dir_okay=False), default=None, help="PNG of the fit.")
 @click.option("--overwrite", is_flag=True, help="Replace an existing --out / --plot file.")
 @click.option("--json", "as_json", is_flag=True, help="Print the fragment as one JSON object.")
@@ -89,6 +104,8 @@ def calibrate(
     min_resonance_hz,
     fault_db,
     noise_spread,
+    part,
+    randomise,
     plot,
     overwrite,
     as_json,
@@ -134,6 +151,8 @@ def calibrate(
             min_resonance_hz=min_resonance_hz,
             fault_to_background_db=tuple(fault_db),
             noise_spread=noise_spread,
+            part=tuple(part),
+            randomise=randomise,
             on_error="raise" if fail_fast else "skip",
             skipped=failed,
         )
