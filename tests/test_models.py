@@ -330,3 +330,30 @@ def test_cli_evaluate_generic_parquet_folder(tiny, tmp_path):
     assert [r["prediction"] for r in d["per_recording"]] == ["inner", "normal"] and d["accuracy"] == 1.0
     res = run("evaluate", "generic", tmp_path / "empty_missing", "--classifier", model, ok=False)
     assert res.exit_code == 2 and "does not exist" in res.output
+
+
+@pytest.mark.parametrize("name", FEATURE_MODELS)
+def test_feature_standardisation_on_the_target(name, fitted, windows, tmp_path):
+    """adapted(): target features are standardised with the target's own mean and std and moved to
+    the training set's, so a target whose features are shifted and scaled is seen as the source."""
+    from classify.models.classifiers import physics_features
+    from frbd_data.recordings.recording import Windows
+
+    m = fitted[name]
+    F, _ = physics_features(windows, **m._feature_params())
+    a = m.adapted(Windows(X=windows.X, meta=windows.meta.drop(columns=["fault_type"])))
+    assert a.needs_target_windows and not m.needs_target_windows
+    mu_s, sd_s = (np.asarray(v) for v in m.source_stats_)
+    np.testing.assert_allclose(mu_s, F.mean(axis=0))
+    np.testing.assert_allclose(sd_s, np.maximum(F.std(axis=0), 1e-9))
+    # adapted to its own training windows, the mapping is the identity
+    np.testing.assert_allclose(a.features(windows), F, rtol=1e-9, atol=1e-9)
+    # the feature mapping on a shifted, scaled copy of the training features is the inverse map
+    Ft = (F - mu_s) / sd_s * 2.0 + 5.0
+    a.target_stats_ = (Ft.mean(axis=0).tolist(), Ft.std(axis=0).tolist())
+    moved = (Ft - np.asarray(a.target_stats_[0])) / np.asarray(a.target_stats_[1]) * sd_s + mu_s
+    np.testing.assert_allclose(moved, F, rtol=1e-9, atol=1e-9)
+    assert "unlabelled windows" in a.explain()
+    back = load_model(save_model(a, tmp_path / f"{name}.skops"))
+    assert back.needs_target_windows
+    np.testing.assert_allclose(np.asarray(back.target_stats_), np.asarray(a.target_stats_))

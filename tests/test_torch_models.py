@@ -237,3 +237,47 @@ def test_order_axis_lines_up_fault_orders(windows):
     orders = np.arange(1, 385) * (12.0 / 384)
     peak = orders[np.argmax(S.mean(axis=0)[orders < 5])]
     assert abs(peak - windows.meta["bpfo"].iloc[outer[0]]) < 0.1
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_adabn_reestimates_batch_norm_on_the_target_only(fitted, windows, name):
+    """adapted(): a copy whose batch-norm statistics are those of the target windows (AdaBN); the
+    weights and the original model are unchanged, the labels are not read, and it survives a model file."""
+    m = fitted[name]
+    before = {k: v.clone() for k, v in m.net_.state_dict().items()}
+    target = Windows(X=windows.X * 3.0 + 0.1, meta=windows.meta.drop(columns=["fault_type"]))
+    a = m.adapted(target)
+    assert a.needs_target_windows and not m.needs_target_windows
+    for k, v in m.net_.state_dict().items():
+        assert torch.equal(v, before[k]), k  # the source model is untouched
+    sd = a.net_.state_dict()
+    bn = next(k for k in sd if k.endswith("running_mean"))
+    assert not torch.allclose(sd[bn], before[bn])
+    weights = [k for k in sd if k.endswith("weight")]
+    assert all(torch.equal(sd[k], before[k]) for k in weights)
+    # the first batch-norm layer's running mean is the mean of its input over the target windows
+    first = next(mod for mod in a.net_.modules() if isinstance(mod, torch.nn.BatchNorm1d))
+    conv = a.net_[0][0]
+    Z = torch.from_numpy(np.ascontiguousarray(a._apply_stats(a._features(target.X, target.meta))))
+    with torch.no_grad():
+        pre = conv(Z)
+    torch.testing.assert_close(first.running_mean, pre.mean(dim=(0, 2)), rtol=1e-4, atol=1e-5)
+    assert "AdaBN" in a.explain() and "unlabelled" in a.explain()
+    p = a.predict_proba(target)
+    assert p.shape == (len(target), len(m.classes_)) and np.allclose(p.sum(axis=1), 1.0)
+    back = type(a).from_state(a.get_state())
+    np.testing.assert_array_equal(back.predict_proba(target), p)
+    assert back.needs_target_windows
+
+
+def test_augment_changes_training_and_stays_deterministic(windows):
+    from classify.models import neural as tm
+
+    small = _subset(windows, np.arange(0, len(windows), 2))
+    a = tm.CnnRawModel(**FAST, augment=True).fit(small)
+    b = tm.CnnRawModel(**FAST, augment=True).fit(small)
+    c = tm.CnnRawModel(**FAST).fit(small)
+    np.testing.assert_array_equal(a.predict_proba(small), b.predict_proba(small))
+    assert not np.array_equal(a.predict_proba(small), c.predict_proba(small))
+    with pytest.raises(FrbdError, match="augment"):
+        tm.CnnRawModel(augment="yes").fit(small)

@@ -271,11 +271,41 @@ class _FeatureModel(WindowModel):
         return out
 
     def features(self, windows: Windows) -> np.ndarray:
-        """The feature matrix the model sees, shape (n_windows, n_features)."""
+        """The feature matrix the model sees, shape (n_windows, n_features); for a model adapted to
+        a target (:meth:`adapted`), moved from the target's statistics to the training set's."""
         F, names = physics_features(windows, **self._feature_params())
         if hasattr(self, "feature_names_") and names != self.feature_names_:
             raise FrbdError(f"the {self.name} model was trained on other features than these windows give")
+        if getattr(self, "target_stats_", None) is not None:
+            mu_s, sd_s = (np.asarray(v, dtype=float) for v in self.source_stats_)
+            mu_t, sd_t = (np.asarray(v, dtype=float) for v in self.target_stats_)
+            F = (F - mu_t) / sd_t * sd_s + mu_s
         return F
+
+    @property
+    def needs_target_windows(self) -> bool:
+        """True for a model from :meth:`adapted`: it is meant to be adapted, with
+        :meth:`adapted`, to the unlabelled windows of the recordings it diagnoses."""
+        return getattr(self, "adaptation_", None) is not None
+
+    def adapted(self, windows: Windows) -> _FeatureModel:
+        """A copy adapted to a target domain without its labels (feature standardisation on the
+        target): every feature of a target window is standardised with the mean and standard
+        deviation of ``windows`` (unlabelled target windows, e.g. every window of the recordings
+        to be diagnosed) and mapped to the training set's mean and standard deviation, so that the
+        fitted estimator sees target features on the scale it learned. ``fault_type`` labels of
+        ``windows``, if any, are not read."""
+        import copy
+
+        self._check_fitted()
+        w = _check_windows(windows)
+        F, names = physics_features(w, **self._feature_params())
+        if names != self.feature_names_:
+            raise FrbdError(f"the {self.name} model was trained on other features than these windows give")
+        m = copy.deepcopy(self)
+        m.target_stats_ = (F.mean(axis=0).tolist(), np.maximum(F.std(axis=0), 1e-9).tolist())
+        m.adaptation_ = {"method": "feature standardisation on the target", "n_target_windows": int(len(w))}
+        return m
 
     def fit(self, windows: Windows, y=None) -> _FeatureModel:
         """Compute the physics features of the windows and fit the estimator.
@@ -303,6 +333,8 @@ class _FeatureModel(WindowModel):
             raise FrbdError(f"{self.name}: {str(exc).splitlines()[0]}") from None
         self.estimator_ = est
         self.feature_names_ = names
+        self.source_stats_ = (F.mean(axis=0).tolist(), np.maximum(F.std(axis=0), 1e-9).tolist())
+        self.target_stats_ = None
         self.classes_ = np.asarray(est.classes_, dtype=object)
         self._record_training(lab, t0)
         self.training_["train_accuracy"] = float(np.mean(est.predict(F) == lab))
@@ -324,6 +356,9 @@ class _FeatureModel(WindowModel):
             "feature_names": list(self.feature_names_),
             "classes": [str(c) for c in self.classes_],
             "training": dict(self.training_),
+            "source_stats": getattr(self, "source_stats_", None),
+            "target_stats": getattr(self, "target_stats_", None),
+            "adaptation": getattr(self, "adaptation_", None),
         }
 
     @classmethod
@@ -333,15 +368,27 @@ class _FeatureModel(WindowModel):
         m.feature_names_ = list(state["feature_names"])
         m.classes_ = np.asarray(state["classes"], dtype=object)
         m.training_ = dict(state.get("training") or {})
+        m.source_stats_ = state.get("source_stats")
+        m.target_stats_ = state.get("target_stats")
+        if state.get("adaptation"):
+            m.adaptation_ = dict(state["adaptation"])
         return m
 
     def _header(self) -> str:
         t = getattr(self, "training_", {})
         counts = ", ".join(f"{k} {v}" for k, v in t.get("class_counts", {}).items())
-        return (
+        text = (
             f"{self.name}: {len(self.feature_names_)} physics features; trained on "
             f"{t.get('n_windows')} windows ({counts})"
         )
+        a = getattr(self, "adaptation_", None)
+        if a:
+            text += (
+                f"\nadapted to the target without labels ({a['method']}): it needs the target's "
+                f"unlabelled windows and saw {a['n_target_windows']} of them; adapt it to other "
+                "recordings with adapted(windows)"
+            )
+        return text
 
 
 def _with_feature_defaults(d: dict) -> dict:

@@ -259,6 +259,7 @@ class _TorchWindowModel:
         "val_fraction",
         "window",
         "n_threads",
+        "augment",
     )
 
     def __init__(
@@ -273,8 +274,10 @@ class _TorchWindowModel:
         val_fraction: float = 0.15,
         window: int | None = None,
         n_threads: int = 2,
+        augment: bool = False,
     ) -> None:
         self.seed = seed
+        self.augment = augment
         self.max_epochs = max_epochs
         self.batch_size = batch_size
         self.lr = lr
@@ -324,6 +327,7 @@ class _TorchWindowModel:
             v = getattr(self, p)
             need(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0, f"{p} must be >= 0, got {v!r}")
         need(self.lr > 0, f"lr must be > 0, got {self.lr!r}")
+        need(isinstance(self.augment, (bool, np.bool_)), f"augment must be true or false, got {self.augment!r}")
         need(self.val_fraction < 1, f"val_fraction must be in [0, 1), got {self.val_fraction!r}")
         need(
             isinstance(self.n_threads, (int, np.integer)) and self.n_threads >= 1,
@@ -446,6 +450,8 @@ class _TorchWindowModel:
                 if idx.numel() < 2:  # batch norm needs two samples
                     continue
                 xb, yb = Zt[idx], yt[idx]
+                if self.augment:
+                    xb = self._augment(xb, rng)
                 opt.zero_grad(set_to_none=True)
                 out = net(xb)
                 loss = loss_fn(out, yb)
@@ -482,12 +488,71 @@ class _TorchWindowModel:
         self.stopped_by_ = stop if va.size else "max_epochs (no validation split: one bearing per class)"
         self.n_epochs_ = len(history)
 
+    def _augment(self, xb: torch.Tensor, rng: np.random.Generator) -> torch.Tensor:
+        """A training batch augmented (``augment=True``): each input gets white noise of a random
+        level (0-0.5 of its standard deviation) and is scaled by a random gain of 0.8-1.25, so the
+        network does not rely on the simulator's exact noise floor and amplitudes."""
+        n = xb.shape[0]
+        level = torch.from_numpy(rng.uniform(0.0, 0.5, size=(n, 1, 1)).astype(np.float32))
+        gain = torch.from_numpy(np.exp(rng.uniform(np.log(0.8), np.log(1.25), size=(n, 1, 1))).astype(np.float32))
+        noise = torch.from_numpy(rng.standard_normal(tuple(xb.shape)).astype(np.float32))
+        return (xb + level * noise) * gain
+
     @staticmethod
     def _logits(net: nn.Module, Z: torch.Tensor) -> torch.Tensor:
         net.eval()
         with torch.inference_mode():
             parts = [net(Z[lo : lo + _PREDICT_BATCH]) for lo in range(0, Z.shape[0], _PREDICT_BATCH)]
         return torch.cat(parts)
+
+    # -- unsupervised domain adaptation
+    @property
+    def needs_target_windows(self) -> bool:
+        """True for a model from :meth:`adapted`: meant to be adapted, with :meth:`adapted`, to the
+        unlabelled windows of the recordings it diagnoses."""
+        return getattr(self, "adaptation_", None) is not None
+
+    def _target_stats(self, F: np.ndarray) -> None:
+        """Input statistics re-estimated on target features (cnn_envelope: per order bin)."""
+
+    def adapted(self, windows: Any) -> _TorchWindowModel:
+        """A copy adapted to a target domain without its labels: AdaBN (Li et al. 2018).
+
+        Every batch-norm layer's running mean and variance are re-estimated on ``windows``
+        (unlabelled target windows, e.g. every window of the recordings to be diagnosed; their
+        labels, if any, are not read), and for ``cnn_envelope`` the per-order standardisation of
+        the input too; the learned weights stay as trained on the source.
+        """
+        import copy
+
+        self._check_fitted()
+        X, meta = _check_windows(self.name, windows, self._META)
+        if X.shape[1] != self.window_:
+            raise FrbdError(
+                f"{self.name}: windows have {X.shape[1]} samples, the model was trained on windows of "
+                f"{self.window_}"
+            )
+        self._check_predict_input(X, meta)
+        m = copy.deepcopy(self)
+        F = m._features(X, meta)
+        m._target_stats(F)
+        Z = torch.from_numpy(np.ascontiguousarray(m._apply_stats(F)))
+        with _torch_settings(m.n_threads):
+            bns = [mod for mod in m.net_.modules() if isinstance(mod, nn.modules.batchnorm._BatchNorm)]
+            for bn in bns:
+                bn.reset_running_stats()
+                bn.momentum = None  # cumulative average over the target batches
+            m.net_.eval()
+            for bn in bns:
+                bn.train()
+            with torch.no_grad():
+                for lo in range(0, Z.shape[0], 256):
+                    m.net_(Z[lo : lo + 256])
+            for bn in bns:
+                bn.momentum = 0.1
+            m.net_.eval()
+        m.adaptation_ = {"method": "AdaBN: batch-norm statistics re-estimated on the target", "n_target_windows": int(X.shape[0])}
+        return m
 
     # -- prediction
     def _check_fitted(self) -> None:
@@ -552,6 +617,13 @@ class _TorchWindowModel:
             f"stopped after {self.n_epochs_} of at most {self.max_epochs} epochs ({self.stopped_by_}); "
             f"weights of epoch {self.best_epoch_} kept; {self.train_s_:.1f} s",
         ]
+        a = getattr(self, "adaptation_", None)
+        if a:
+            lines.append(
+                f"adapted to the target without labels ({a['method']}): it needs the target's "
+                f"unlabelled windows and saw {a['n_target_windows']} of them; adapt it to other "
+                "recordings with adapted(windows)"
+            )
         shown = sorted({0, self.best_epoch_ - 1, len(h) - 1})
         for rec in (h[i] for i in shown):
             s = f"  epoch {rec['epoch']:3d}: train loss {rec['train_loss']:.4f}"
@@ -599,6 +671,7 @@ class _TorchWindowModel:
                 "n_val_groups": self.n_val_groups_,
                 "train_s": self.train_s_,
             },
+            "adaptation": getattr(self, "adaptation_", None),
             "state_dict": buf.getvalue(),
         }
 
@@ -634,6 +707,8 @@ class _TorchWindowModel:
             model.n_epochs_ = len(model.history_)
             model.train_s_ = float(tr["train_s"])
             model._set_training_summary()
+            if state.get("adaptation"):
+                model.adaptation_ = dict(state["adaptation"])
             if "tensors" in state:  # from a safetensors file (classify.models.load_classifier)
                 sd = dict(state["tensors"])
             else:
@@ -773,8 +848,10 @@ class CnnEnvelopeModel(_TorchWindowModel):
         max_order: float = 12.0,
         n_orders: int = 384,
         highpass_fraction: float = 0.1,
+        augment: bool = False,
     ) -> None:
         super().__init__(
+            augment=augment,
             seed=seed,
             max_epochs=max_epochs,
             batch_size=batch_size,
@@ -833,6 +910,9 @@ class CnnEnvelopeModel(_TorchWindowModel):
 
     def _apply_stats(self, F: np.ndarray) -> np.ndarray:
         return ((F - self.mean_) / self.std_).astype(np.float32)
+
+    def _target_stats(self, F: np.ndarray) -> None:
+        self._fit_stats(F)
 
     def _build_net(self, n_classes: int) -> nn.Module:
         return _envelope_net(int(self.n_orders), n_classes)
