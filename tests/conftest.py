@@ -117,14 +117,30 @@ def cwru_dir() -> Path:
 
 
 @pytest.fixture(scope="session")
-def cwru_evaluation(cwru_dir):
-    """The rule-based diagnoser on every CWRU file of the folder (``channel='auto'``): the loaded
-    recordings and the :class:`~classify.evaluation.evaluate.Evaluation` (about 10 s, once)."""
+def cwru_channel_evaluation(cwru_dir):
+    """The rule-based diagnoser on every CWRU file of the folder, each on the sensor of its faulty
+    bearing (DE for drive-end faults and the normal records, FE for fan-end faults; the test
+    chooses the channel from FILES.csv, as ``--channel DE|FE`` would): the loaded recordings and
+    the :class:`~classify.evaluation.evaluate.Evaluation` (about 10 s, once)."""
     from classify.evaluation.evaluate import evaluate_recordings
-    from frbd_data.recordings.loaders import load_cwru_dir
+    from frbd_data.recordings.loaders import load_cwru
 
-    recs = load_cwru_dir(cwru_dir, channel="auto")
+    t = cwru_files()
+    recs = [
+        load_cwru(cwru_dir / f, "FE" if end == "FE" else "DE")
+        for f, end in zip(t["file"], t["fault_end"], strict=True)
+    ]
     return recs, evaluate_recordings(recs)  # mixed rates -> the 48 kHz normal resampled to 12 kHz
+
+
+@pytest.fixture(scope="session")
+def cwru_evaluation(cwru_dir):
+    """The machine-level diagnosis of every CWRU file of the folder (every sensor, no label read):
+    the :class:`~classify.evaluation.machines.MachineEvaluation` (about 45 s, once)."""
+    from classify.evaluation.machines import evaluate_machines
+    from frbd_data.recordings.machine import load_cwru_machines
+
+    return evaluate_machines(load_cwru_machines(cwru_dir), resample_hz=12_000.0)
 
 
 @pytest.fixture()

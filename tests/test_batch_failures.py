@@ -100,7 +100,7 @@ def test_evaluate_lists_failed_recordings_and_exits_1(cwru_root, tmp_path):
 def test_evaluate_table_summary_and_fail_fast(cwru_root):
     code, out, err = run(["evaluate", "cwru", cwru_root])
     assert code == 1 and err == ""
-    assert "diagnosed recordings); 3 failed (listed above)" in out
+    assert "machine-level accuracy" in out and out.count("3 failed (listed above)") == 1
     assert "failed recordings (3):" in out and "  130.mat: cannot read" in out
     table = {ln.split()[0]: ln for ln in out.splitlines()[1:5]}
     assert "FAILED" in table["118.mat"] and "diagnose error:" in table["106.mat"]
@@ -108,7 +108,12 @@ def test_evaluate_table_summary_and_fail_fast(cwru_root):
     code, out, err = run(["evaluate", "cwru", cwru_root, "--fail-fast"])
     assert code == 1 and out == ""
     line = one_line_error(err)
-    assert "118.mat" in line and "unreadable or truncated" in line  # loading stops at the first bad file
+    # machines are read one at a time: the run stops at the first bad file in order (106.mat, too short)
+    assert "106.mat" in line and "shorter than one analysis window" in line
+    code, out, err = run(["evaluate", "cwru", cwru_root, "--channel", "DE", "--fail-fast"])
+    assert code == 1 and out == ""
+    line = one_line_error(err)  # one channel: every file is loaded first, so loading stops at 118.mat
+    assert "118.mat" in line and "unreadable or truncated" in line
 
 
 def test_missing_channel_is_a_failed_recording(tmp_path):

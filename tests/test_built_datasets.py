@@ -470,7 +470,7 @@ def test_diagnose_bad_build_invocations(synthetic, tmp_path):
         "did you mean 'outer/tb'"
         in one_line_error(["diagnose", "syn_rig", "--root", root, "--signal", "outer/t"]).lower()
     )
-    assert "9 signals of syn_rig are selected" in one_line_error(["diagnose", root / "syn_rig"])
+    assert "the selection holds 3 recordings of syn_rig" in one_line_error(["diagnose", root / "syn_rig"])
     assert "unknown metadata column 'chanel'" in one_line_error(
         ["diagnose", root / "syn_rig", "--where", "chanel=tb"]
     )
@@ -598,7 +598,7 @@ def test_cwru_diagnose_a_signal_of_the_build_as_its_file(cwru_built, cwru_picks,
 
 # ---- frbd evaluate datasets ----------------------------------------------------------------------
 def _evaluate_json(args) -> tuple[int, dict]:
-    code, out, err = run(["evaluate", "datasets", *args, "--json"])
+    code, out, err = run(["evaluate", "datasets", *args, "--channel", "each", "--json"])
     assert code in (0, 1), err
     return code, json.loads(out)
 
@@ -656,7 +656,7 @@ def test_evaluate_a_build_lists_undiagnosable_signals(synthetic, tmp_path):
     assert all("speed_rpm is not known" in r["error"] for r in failed)
     assert {r["scoring_group"] for r in failed} == {AT_FAULT, HEALTHY_BEARING, OFF_BEARING}
     assert d["n_diagnosed"] == 3 and d["n_scored"] == 3  # the accuracy is over the diagnosed ones
-    code, out, err = run(["evaluate", "datasets", copy, "--fail-fast"])
+    code, out, err = run(["evaluate", "datasets", copy, "--channel", "each", "--fail-fast"])
     errors = [line for line in err.strip().splitlines() if not line.startswith("frbd: note: ")]
     assert code == 1 and len(errors) == 1 and errors[0].startswith("frbd: error: ") and not out
 

@@ -167,10 +167,17 @@ def test_evaluate_small_folder_json_and_report(tmp_path):
     assert rows["97.mat"]["fs_hz"] == 12_000  # the 48 kHz normal is resampled, rates never mixed
     assert rows["105.mat"]["prediction"] == "inner" and rows["130.mat"]["prediction"] == "outer"
     assert {r["prediction"] for r in rows.values()} <= {"normal", "inner", "outer", "rolling_element"}
+    # the machine verdict: the faulty bearing, and every bearing's own verdict
+    assert rows["105.mat"]["faulty_bearing"] == "DE" and rows["97.mat"]["faulty_bearing"] is None
+    b105 = {b["channel"]: b for b in rows["105.mat"]["bearings"]}
+    assert set(b105) == {"DE", "FE"} and b105["FE"]["verdict"] == "normal"
+    assert (b105["DE"]["bearing_model"], b105["FE"]["bearing_model"]) == ("6205-2RS", "6203-2RS")
+    assert all({"channel", "bearing_model", "verdict", "evidence"} <= set(b) for b in b105.values())
+    assert [b["verdict"] for b in rows["97.mat"]["bearings"]] == ["normal", "normal"]
     report = tmp_path / "report.md"
     code, out, err = run(["evaluate", "cwru", root, "--report", report])
     assert code == 0, err
-    assert "accuracy:" in out and "confusion matrix" in out and "105.mat" in out
+    assert "machine-level accuracy" in out and "confusion matrix" in out and "105.mat" in out
     text = report.read_text()
     assert text.startswith("# frbd evaluate cwru") and "| 105.mat |" in text
     before = report.read_bytes()
@@ -189,9 +196,12 @@ def test_evaluate_all_cwru(cwru_evaluation):
     rows = d["per_recording"]
     assert sorted(r["file"] for r in rows) == sorted(cwru_files()["file"])  # one row per file
     assert all(r["prediction"] is not None for r in rows)
-    assert d["accuracy"] == pytest.approx(np.mean([r["prediction"] == r["truth"] for r in rows]))
-    # the command's verdicts are the library's (whose accuracy tests/test_rules.py asserts per group)
-    _, ev = cwru_evaluation
-    lib = {r["file"]: (r["truth"], r["prediction"]) for r in ev.to_dict()["per_recording"]}
-    assert {r["file"]: (r["truth"], r["prediction"]) for r in rows} == lib
+    machine_ok = [r["prediction"] == r["truth"] and r["faulty_bearing"] == r["truth_bearing"] for r in rows]
+    assert d["accuracy"] == pytest.approx(np.mean(machine_ok))  # right bearing and right fault
+    # the command's verdicts are the library's (whose accuracy tests/test_machine.py asserts per group)
+    lib = {
+        r["file"]: (r["truth"], r["prediction"], r["faulty_bearing"])
+        for r in cwru_evaluation.to_dict()["per_recording"]
+    }
+    assert {r["file"]: (r["truth"], r["prediction"], r["faulty_bearing"]) for r in rows} == lib
     assert err == ""  # no progress bar when stderr is not a terminal

@@ -118,13 +118,26 @@ def test_cwru_own_prefix_channels_and_measured_speed(tmp_path):
     assert not np.array_equal(fe.signal, r.signal)
 
 
-def test_cwru_auto_channel_is_the_faulty_end(tmp_path):
+def test_cwru_auto_channel_never_reads_the_label(tmp_path):
     fe_fault = _write_cwru(tmp_path / "294.mat")
-    r = load_cwru(fe_fault, "auto")
-    assert r.channel == "FE" and r.bearing.name == "6203-2RS" and r.fault_location == "motor_bearing_nde"
+    r = load_cwru(fe_fault, "auto")  # a fan-end fault: auto is still the drive-end sensor
+    assert r.channel == "DE" and r.bearing.name == "6205-2RS" and r.fault_location == "motor_bearing_nde"
     assert load_cwru(_write_cwru(tmp_path / "105.mat"), "auto").channel == "DE"
-    ba = load_cwru(fe_fault, "BA")
-    assert ba.bearing.name == "6203-2RS"  # the base plate refers to the tested (fan-end) bearing
+    ba = load_cwru(fe_fault, "BA")  # an explicit BA keeps its single-channel meaning: the tested bearing
+    assert ba.bearing.name == "6203-2RS"
+
+
+def test_cwru_machine_has_every_sensor_at_its_bearing(tmp_path):
+    from frbd_data.recordings.machine import load_cwru_machine
+
+    for name, end in (("294.mat", "FE"), ("105.mat", "DE")):
+        m = load_cwru_machine(_write_cwru(tmp_path / name))
+        assert m.channels == ("DE", "FE", "BA") and m.at_bearing == (True, True, False)
+        assert [s.bearing.name for s in m.bearing_sensors] == ["6205-2RS", "6203-2RS"]
+        assert m.fault_channel == end and m.machine_id == f"cwru/{name[:-4]}"
+        other = "DE" if end == "FE" else "FE"
+        assert m.truth_for(end) == m.fault_type != "normal" and m.truth_for(other) == "normal"
+        assert m.witnesses[0].channel == "BA" and m.witnesses[0].bearing.name == "6205-2RS"
 
 
 def test_cwru_fallback_prefix_is_recorded(tmp_path):
@@ -214,7 +227,15 @@ def test_load_cwru_dir_sorts_and_skips_unknown_files(tmp_path):
     _write_cwru(tmp_path / "999.mat")
     recs = load_cwru_dir(tmp_path)
     assert [r.extra["file_number"] for r in recs] == [97, 105, 282, 3001]
-    assert [r.channel for r in recs] == ["DE", "DE", "FE", "DE"]
+    assert [r.channel for r in recs] == ["DE", "DE", "DE", "DE"]  # auto never reads the label
+    assert [r.channel for r in load_cwru_dir(tmp_path, "FE", errors="keep")][2] == "FE"
+    from frbd_data.recordings.machine import load_cwru_machines
+
+    machines = load_cwru_machines(tmp_path)
+    assert [m.machine_id for m in machines] == ["cwru/97", "cwru/105", "cwru/282", "cwru/3001"]
+    _write_cwru(tmp_path / "sub" / "3002.mat", prefixes=["049"], channels=("DE",), rpm=None)
+    m = load_cwru_machines(tmp_path)[-1]  # 3001-3008 have the DE sensor only
+    assert m.machine_id == "cwru/3002" and m.channels == ("DE",) and m.fault_channel == "DE"
     with pytest.raises(FrbdError, match="does not exist or is not a folder"):
         load_cwru_dir(tmp_path / "does_not_exist")
     (tmp_path / "empty").mkdir()
@@ -401,7 +422,7 @@ def test_generic_errors(tmp_path):
 def test_load_recording_dispatch(tmp_path):
     p = _write_cwru(tmp_path / "282.mat")
     r = load_recording(p)
-    assert r.dataset == "cwru" and r.channel == "FE"
+    assert r.dataset == "cwru" and r.channel == "DE"  # auto: the drive-end sensor, not the label
     assert load_recording(p, "cwru", "DE", speed_rpm=None).channel == "DE"  # None kwargs are dropped
     assert load_recording(p, channel="BA", speed_rpm=1700).extra["speed_source"] == "user"
     np.save(tmp_path / "g.npy", np.c_[_sig(500), _sig(500)])
@@ -492,8 +513,7 @@ def test_real_every_file_loads_with_its_labels(real):
         assert r.fs_hz == f.fs_hz and r.or_position == f.or_position
         assert r.fault_size_mm == pytest.approx(f.fault_size_in * 25.4)
         assert r.load_hp == f.load_hp and r.unit == "g" and r.extra["nominal_rpm"] == f.rpm
-        assert r.channel == ("FE" if f.fault_end == "FE" else "DE")
-        assert r.bearing.name == ("6203-2RS" if r.channel == "FE" else "6205-2RS")
+        assert r.channel == "DE" and r.bearing.name == "6205-2RS"  # auto: the drive-end sensor
         assert r.n_samples > 100_000 and r.duration_s() >= 2.5
     if 97 in recs:
         assert recs[97].fs_hz == 48_000.0 and recs[97].fault_type == "normal"

@@ -501,8 +501,9 @@ def test_clone_and_params_roundtrip():
 
 # ---- real CWRU data (skipped where absent) -------------------------------------------------
 # Measured on the 86-file folder (../shared/data/cwru, FILES.csv of 86 rows) with
-# `frbd evaluate cwru ../shared/data/cwru --json` (the rules with their defaults, channel auto,
-# 48 kHz normal resampled to 12 kHz; deterministic), correct / n per group:
+# `frbd evaluate cwru ../shared/data/cwru --channel DE --json` (drive-end and normal records) and
+# `--channel FE` (fan-end records): the rules with their defaults, each fault on its own sensor,
+# 48 kHz normal resampled to 12 kHz; deterministic. Correct / n per group:
 #   DE 12 kHz inner+outer 0.007-0.021 in   36/40  (misses: OR014@6 197-200)
 #   DE 12 kHz all fault records            46/60
 #   DE 12 kHz inner 0.007-0.021 in         12/12
@@ -600,8 +601,8 @@ def _complete(where: dict) -> bool:
 
 
 @needs_cwru()
-def test_cwru_accuracy_targets(cwru_evaluation):
-    recs, ev = cwru_evaluation
+def test_cwru_accuracy_targets(cwru_channel_evaluation):
+    recs, ev = cwru_channel_evaluation
     d = ev.to_dict()
     rows = d["per_recording"]
     assert sorted(r["file"] for r in rows) == sorted(cwru_files()["file"])
@@ -653,8 +654,8 @@ ELEMENT_TO_TRUTH = {
 
 
 @needs_cwru(97)
-def test_cwru_normal_is_normal_in_every_window_at_12_and_48_khz(cwru_evaluation):
-    recs, ev = cwru_evaluation
+def test_cwru_normal_is_normal_in_every_window_at_12_and_48_khz(cwru_channel_evaluation):
+    recs, ev = cwru_channel_evaluation
     normal = [r for r in recs if r.fault_type == "normal"]
     assert len(normal) == cwru_count(element="normal")
     r97 = next(r for r in normal if r.extra["file_number"] == 97)
@@ -668,8 +669,8 @@ def test_cwru_normal_is_normal_in_every_window_at_12_and_48_khz(cwru_evaluation)
 
 
 @needs_cwru()
-def test_cwru_fan_end_records_use_6203_and_fe_channel(cwru_evaluation):
-    _, ev = cwru_evaluation
+def test_cwru_fan_end_records_use_6203_and_fe_channel(cwru_channel_evaluation):
+    _, ev = cwru_channel_evaluation
     fe = [r for r in ev.results if r.recording.extra.get("fault_end") == "FE"]
     assert len(fe) == cwru_count(fault_end="FE")
     assert all(r.recording.channel == "FE" and r.recording.bearing.name == "6203-2RS" for r in fe)

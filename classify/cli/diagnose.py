@@ -1,8 +1,9 @@
-"""``frbd diagnose``: diagnose one recording with the rule-based diagnoser, with its evidence.
+"""``frbd diagnose``: diagnose one machine (or one channel) with the rule-based diagnoser, with its evidence.
 
-The recording is a file, or one signal of a dataset built by bearing-datasets (its folder, or its name
-in ``--root``), chosen with ``--signal`` and/or ``--where``; a build's signal is shown with its truth
-for the bearing its sensor measures and its scoring group.
+The recording is a file, or a recording or signal of a dataset built by bearing-datasets (its folder,
+or its name in ``--root``), chosen with ``--signal`` and/or ``--where``. With ``--channel auto`` (the
+default) every sensor of the recording is used and the verdict names the faulty bearing
+(:class:`classify.models.machine.MachineDiagnoser`); ``--channel NAME`` diagnoses that one channel.
 """
 
 from __future__ import annotations
@@ -13,18 +14,19 @@ from pathlib import Path
 import click
 
 from frbd_data.cli import echo_json
-from frbd_data.cli.inputs import load_one
+from frbd_data.cli.inputs import load_machine, load_one
 from frbd_data.errors import check_output_path
 
 
-def _print_diagnosis(rd, wall_s: float) -> None:
+def _print_diagnosis(rd, wall_s: float, header: bool = True) -> None:
     rec, d = rd.recording, rd.diagnosis
-    click.echo(
-        f"{Path(rec.source_file).name} ({rec.recording_id}, {rec.fs_hz:g} Hz, {rec.speed_rpm:g} rpm, "
-        f"{rec.bearing.name}, {d.n_windows} windows of {rd.window_s:g} s)"
-    )
-    if "scoring_group" in rec.extra:
-        _print_truth(rec, d.prediction)
+    if header:
+        click.echo(
+            f"{Path(rec.source_file).name} ({rec.recording_id}, {rec.fs_hz:g} Hz, {rec.speed_rpm:g} rpm, "
+            f"{rec.bearing.name}, {d.n_windows} windows of {rd.window_s:g} s)"
+        )
+        if "scoring_group" in rec.extra:
+            _print_truth(rec, d.prediction)
     click.echo(f"diagnosis: {d.prediction}   [{d.rule}]")
     click.echo(f"reason: {d.reason}")
     ff = d.fault_frequencies_hz
@@ -78,6 +80,43 @@ def _print_diagnosis(rd, wall_s: float) -> None:
     click.echo(f"time: {wall_s:.2f} s")
 
 
+def _print_machine(md, rd, wall_s: float) -> None:
+    m = md.machine
+    where = ", ".join(
+        f"{s.channel} at {s.bearing.name}" if a else f"{s.channel} (witness)"
+        for s, a in zip(m.sensors, m.at_bearing, strict=True)
+    )
+    s0 = m.sensors[0]
+    click.echo(
+        f"{Path(m.source_file).name if m.source_file else m.machine_id} ({m.machine_id}, {s0.fs_hz:g} Hz, "
+        f"{s0.speed_rpm:g} rpm; sensors: {where}; {md.n_windows} windows of {md.window_s:g} s)"
+    )
+    fb = "" if md.faulty_bearing is None else f" at {md.faulty_bearing}"
+    click.echo(f"machine: {md.prediction}{fb}   [{md.confidence}]")
+    click.echo(f"reason: {md.reason}")
+    for b in md.bearings:
+        click.echo(
+            f"  bearing {b.channel} ({b.bearing_model}): {b.verdict:16s} [{b.confidence}] {b.evidence}"
+        )
+    click.echo(
+        "sensor evidence (sensor x bearing orders: verdict, harmonics in the averaged SES, median SK):"
+    )
+    for e in md.sensor_evidence:
+        st = e.strength
+        click.echo(
+            f"  {e.sensor:>4s} x {e.bearing_channel:<4s} {e.diagnosis.prediction:16s} "
+            f"{(e.family or '-'):8s} {st[0]} harmonics {st[1]:6.1f} dB  "
+            f"SK {e.diagnosis.spectral_kurtosis['median']:.2f}"
+        )
+    if rd is not None:
+        click.echo(
+            f"-- details: sensor {rd.recording.channel} with the orders of {rd.recording.bearing.name} --"
+        )
+        _print_diagnosis(rd, wall_s, header=False)
+    else:
+        click.echo(f"time: {wall_s:.2f} s")
+
+
 def _built_keys(rec) -> dict:
     """The labels of a bearing-datasets signal (empty for a file)."""
     keys = ("signal_id", "scoring_group", "machine_fault_type", "machine_fault_location", "sensor_at_fault")
@@ -110,8 +149,9 @@ def _print_truth(rec, prediction: str) -> None:
     "--channel",
     default="auto",
     show_default=True,
-    help="CWRU channel DE, FE or BA (auto: FE for fan-end faults, else DE); generic: column; build: "
-    "the channel of the --signal recording (auto: its sensor at the fault).",
+    help="auto: every sensor of the machine (CWRU: DE, FE, BA; a build's recording: all its signals), "
+    "and the verdict names the faulty bearing; or one channel: CWRU DE, FE or BA, a generic file's "
+    "column, a build recording's channel.",
 )
 @click.option(
     "--signal",
@@ -161,27 +201,70 @@ def diagnose(
     plot,
     overwrite,
 ):
-    """Diagnose one RECORDING: normal, inner, outer or rolling_element, and why.
+    """Diagnose one RECORDING: which bearing is faulty (normal, inner, outer or rolling_element), and why.
 
     RECORDING is a file (CWRU or MFPT .mat, CSV/NPY/WAV/Parquet), or a bearing-datasets build with
-    the signal to diagnose, e.g. ``frbd diagnose cwru --root DIR --signal 12k_DE_IR007_0/DE`` or
-    ``frbd diagnose BUILD_DIR --where recording_id=12k_DE_IR007_0 --where channel=FE``; a build's
-    signal is diagnosed with its own fault orders and shown with its truth for the bearing its sensor
-    measures.
+    the recording or signal to diagnose, e.g. ``frbd diagnose cwru --root DIR --signal 12k_DE_IR007_0``
+    (every sensor of that recording) or ``--signal 12k_DE_IR007_0/DE`` (one signal).
 
-    The recording is cut into windows of --window-s seconds; the rule-based diagnoser searches the
-    squared envelope spectrum of every band of the kurtogram tree for BPFO, BPFI (+/-fr) and
-    2xBSF (+/-FTF) harmonics and reports the band, the harmonics found and their dB above the
-    local floor.
+    With --channel auto every sensor is analysed with the fault orders of every bearing of the
+    machine (CWRU: DE at the 6205-2RS, FE at the 6203-2RS, BA a witness): a comb is blamed on the
+    bearing whose geometry it matches best, impulsiveness without a comb only on the bearing whose
+    sensor sees it most strongly (rolling_element by exclusion, lower confidence). The verdict
+    names the faulty bearing, or says every bearing is healthy; no label is read.
+
+    Each sensor is cut into windows of --window-s seconds; the rules search the squared envelope
+    spectrum of every band of the kurtogram tree for BPFO, BPFI (+/-fr) and 2xBSF (+/-FTF)
+    harmonics and report the band, the harmonics found and their dB above the local floor.
     """
     from classify.evaluation.evaluate import diagnose_recording
 
     t0 = time.perf_counter()
     if plot is not None:
         check_output_path(plot, overwrite, "plot")
-    rec = load_one(
-        file, dataset, channel, bearing, speed_rpm, fs_hz, signal=signal_id, where=where, root=root
-    )
+    m = None
+    if str(channel).strip().lower() == "auto":
+        m = load_machine(
+            file, dataset, channel, bearing, speed_rpm, fs_hz, signal=signal_id, where=where, root=root
+        )
+    if m is None or len(m.sensors) == 1:  # one channel: the rules alone (a machine of one sensor)
+        rec = (
+            m.sensors[0]
+            if m is not None
+            else load_one(
+                file, dataset, channel, bearing, speed_rpm, fs_hz, signal=signal_id, where=where, root=root
+            )
+        )
+        rd = diagnose_recording(rec, window_s=window_s)
+        if plot is not None:
+            from classify.plotting import plot_ses
+
+            plot_ses(rd, plot, overwrite=overwrite)
+        wall = time.perf_counter() - t0
+        if as_json:
+            d = {**rd.to_dict(), **_built_keys(rec)}
+            d["wall_time_s"] = wall
+            if plot is not None:
+                d["plot"] = str(plot)
+            echo_json(d)
+        else:
+            _print_diagnosis(rd, wall)
+            if plot is not None:
+                click.echo(f"plot: {plot}")
+        return
+    from classify.models.machine import MachineDiagnoser
+
+    md = MachineDiagnoser(window_s=window_s).diagnose(m)
+    # the details shown (and plotted) are those of the deciding sensor with its bearing's orders
+    sensor, bch = (md.faulty_bearing, md.faulty_bearing)
+    if md.faulty_bearing is not None:
+        b = md.bearing(md.faulty_bearing)
+        sensor = b.sensor or b.channel
+    else:
+        sensor = bch = m.bearing_sensors[0].channel
+    from dataclasses import replace
+
+    rec = replace(m.sensor(sensor), bearing=m.sensor(bch).bearing)
     rd = diagnose_recording(rec, window_s=window_s)
     if plot is not None:
         from classify.plotting import plot_ses
@@ -189,12 +272,27 @@ def diagnose(
         plot_ses(rd, plot, overwrite=overwrite)
     wall = time.perf_counter() - t0
     if as_json:
-        d = {**rd.to_dict(), **_built_keys(rec)}
-        d["wall_time_s"] = wall
+        # the deciding sensor's single-channel fields, then the machine's (which win where both say)
+        fam = None if md.faulty_bearing is None else md.bearing(md.faulty_bearing).family
+        d = {
+            **rd.to_dict(),
+            **_built_keys(rec),
+            "file": Path(m.source_file).name if m.source_file else m.machine_id,
+            "recording_id": m.machine_id,
+            "label": m.label,
+            "truth": m.fault_type,
+            "truth_bearing": m.fault_channel,
+            **md.to_dict(),
+            "family": fam,
+            "channels": list(m.channels),
+            "details_sensor": rec.channel,
+            "details_bearing": rec.bearing.name,
+            "wall_time_s": wall,
+        }
         if plot is not None:
             d["plot"] = str(plot)
         echo_json(d)
     else:
-        _print_diagnosis(rd, wall)
+        _print_machine(md, rd, wall)
         if plot is not None:
             click.echo(f"plot: {plot}")

@@ -24,6 +24,8 @@ from frbd_data.errors import FrbdError, UnknownNameError, check_output_path
 from frbd_data.recordings.loaders import RecordingFailedError
 
 EVAL_DATASETS = ("cwru", "mfpt", "sim", "generic", "datasets")
+#: Datasets whose recordings have several sensors: with ``--channel auto`` each is a machine.
+MACHINE_DATASETS = ("cwru", "datasets")
 
 #: Exit codes of the batch commands (``frbd evaluate``, ``frbd calibrate``, ``frbd benchmark``).
 EXIT_OK, EXIT_SOME_FAILED, EXIT_USAGE = 0, 1, 2
@@ -38,7 +40,14 @@ EXIT_OK, EXIT_SOME_FAILED, EXIT_USAGE = 0, 1, 2
     show_default=True,
     help="rules, or a model file written by frbd train.",
 )
-@click.option("--channel", default="auto", show_default=True, help="CWRU channel: auto, DE, FE or BA.")
+@click.option(
+    "--channel",
+    default="auto",
+    show_default=True,
+    help="auto: diagnose each machine from all its sensors (which bearing is faulty, and how); or one "
+    "CWRU channel DE, FE or BA, diagnosed alone; datasets: each = every signal alone, scored for the "
+    "bearing its sensor measures.",
+)
 @click.option(
     "--root",
     "datasets_root",
@@ -99,10 +108,16 @@ def evaluate(
     datasets (SOURCE: a dataset built by bearing-datasets, by name in --root or by folder; each
     signal is diagnosed with its own rate, speed and fault orders, selected with --where).
 
-    A signal of a build is scored against the bearing its sensor measures: a sensor at a healthy
-    bearing of a machine whose fault is elsewhere (CWRU's fan-end sensor on a drive-end fault)
-    must say normal, and the groups report it apart from the sensors at the fault, with its false
-    alarms. --classifier is ``rules`` or a
+    With --channel auto (the default) each recording is a machine: every sensor is analysed with
+    the fault orders of every bearing of the machine (CWRU: DE at the 6205-2RS, FE at the 6203-2RS,
+    BA a witness; a build's recording: its signals, each at the bearing its sensor location names),
+    and the verdict names the faulty bearing and the fault, or says every bearing is healthy. The
+    scores: machine level (right bearing and right fault), per bearing, and false alarms (healthy
+    bearings called faulty, on every record). With --channel DE, FE or BA one CWRU channel is
+    diagnosed alone and scored against the file's label; with --channel each every signal of a
+    build is diagnosed alone and scored against the bearing its sensor measures (a sensor at a
+    healthy bearing must say normal; the groups report it apart, with its false alarms).
+    --classifier is ``rules`` or a
     model file from ``frbd train``: each recording's decision is then the class of the
     highest mean window probability, and --window-s defaults to the model's training window.
 
@@ -156,6 +171,10 @@ def evaluate(
             raise FrbdError(f"--resample must be a rate > 0 Hz, got {resample!r}")
     progress = sys.stderr.isatty()
     t0 = time.perf_counter()
+    if str(channel).strip().lower() == "auto" and ds in MACHINE_DATASETS:
+        _evaluate_machines(ds, root, datasets_root, where, clf, window_s, resample_hz, progress, fail_fast,
+                           as_json, report, overwrite, t0)  # fmt: skip
+        return
     try:
         if ds == "datasets":
             recs, resample_hz = _built_signals(root, datasets_root, where, channel, resample_hz)
@@ -282,9 +301,10 @@ def _built_signals(source: Path, datasets_root, where, channel: str, resample_hz
     from frbd_data.recordings.built import open_built
     from frbd_data.recordings.loaders import LoadFailure
 
-    if str(channel).lower() != "auto":
+    if str(channel).lower() != "each":
         raise FrbdError(
-            f"--channel {channel!r} does not apply to builds; select with --where channel={channel}"
+            f"--channel {channel!r} does not apply to builds (auto: each recording a machine; each: every "
+            f"signal alone); select one channel with --where channel={channel} --channel each"
         )
     built = open_built(source, root=datasets_root, where=list(where))
     if built.excluded:
@@ -426,3 +446,182 @@ def _write_report(path: Path, ev, ds: str, root: Path, wall: float, overwrite: b
 def _md(text) -> str:
     """A table cell: no '|' and no line break."""
     return str(text).replace("|", "/").replace("\n", " ")
+
+
+def _evaluate_machines(ds, root, datasets_root, where, clf, window_s, resample_hz, progress, fail_fast,
+                       as_json, report, overwrite, t0) -> None:  # fmt: skip
+    """``--channel auto``: every recording a machine; prints or writes the machine-level scores."""
+    from classify.evaluation.machines import evaluate_machines
+
+    try:
+        machines, rate = _machines(ds, root, datasets_root, where, progress, fail_fast, resample_hz)
+        ev = evaluate_machines(
+            machines,
+            classifier=None if isinstance(clf, str) else clf,
+            window_s=window_s,
+            resample_hz=rate,
+            progress=progress,
+            fail_fast=fail_fast,
+        )
+    except RecordingFailedError as exc:
+        click.echo(f"frbd: error: {exc}", err=True)
+        sys.exit(EXIT_SOME_FAILED)
+    wall = time.perf_counter() - t0
+    if report is not None:
+        _write_machine_report(report, ev, ds, root, wall, overwrite)
+    if as_json:
+        d = ev.to_dict()
+        d.update(dataset=ds, root=str(root), wall_time_s_total=wall)
+        d["exit_code"] = EXIT_SOME_FAILED if ev.n_failed else EXIT_OK
+        if report is not None:
+            d["report"] = str(report)
+        echo_json(d)
+    else:
+        _print_machine_evaluation(ev, wall)
+        if report is not None:
+            click.echo(f"report: {report}")
+    if ev.n_failed:
+        sys.exit(EXIT_SOME_FAILED)
+
+
+def _mode_rate(rates) -> float | None:
+    import numpy as np
+
+    values, counts = np.unique([float(r) for r in rates], return_counts=True)
+    return float(values[np.argmax(counts)]) if len(values) > 1 else None
+
+
+def _machines(ds, root, datasets_root, where, progress, fail_fast, resample_hz):
+    """The machines of the dataset, read one at a time, and the rate to resample them to."""
+    from frbd_data.recordings.loaders import LoadFailure
+    from frbd_data.recordings.machine import iter_cwru_machines, machines_of_built
+
+    errors = "raise" if fail_fast else "keep"
+    if ds == "cwru":
+        from frbd_data.recordings.loaders import cwru_files, cwru_table
+
+        paths = cwru_files(root)
+        table = cwru_table().set_index("file_number")
+        rate = resample_hz
+        if resample_hz == "auto":
+            rate = _mode_rate(table.loc[[int(p.stem) for p in paths], "fs_hz"])
+        return _Counted(iter_cwru_machines(paths, errors=errors), len(paths)), rate
+    if ds == "datasets":
+        from frbd_data.recordings.built import open_built
+
+        built = open_built(root, root=datasets_root, where=list(where))
+        if built.excluded:
+            left = ", ".join(f"{n} {q}" for q, n in built.excluded.items())
+            click.echo(
+                f"frbd: note: left out {left} signal(s), not vibration (select with --where quantity=...)",
+                err=True,
+            )
+        rate = resample_hz
+        if resample_hz == "auto":
+            rate = _mode_rate(built.metadata["fs"].astype(float))
+        n = int(built.metadata["recording_id"].nunique()) if "recording_id" in built.metadata else len(built)
+
+        def items():
+            for item in machines_of_built(built.iter_signals()):
+                if getattr(item, "ok", True):
+                    yield item
+                else:
+                    yield LoadFailure(
+                        item.file, f"{item.signal_id}: {item.error}", built.name,
+                        recording_id=item.recording_id,
+                        label=item.label, fault_type=item.machine_fault_type, extra=dict(item.extra),
+                    )  # fmt: skip
+
+        return _Counted(items(), n), rate
+    raise FrbdError(f"dataset {ds!r} has one sensor per recording: it is evaluated channel by channel")
+
+
+def _print_machine_evaluation(ev, wall: float) -> None:
+    rows = ev.rows()
+    w = max(8, *(len(str(r["file"])) for r in rows))
+    click.echo(f"{'file':{w}s} {'truth':22s} {'prediction':22s} {'ok':2s}  bearings (verdict)  evidence")
+    for r in rows:
+        truth = r["truth"] + (f"@{r['truth_bearing']}" if r.get("truth_bearing") else "")
+        if r["prediction"] is None:
+            click.echo(f"{r['file']:{w}s} {truth:22s} {'FAILED':22s} --  {r['stage']} error: {r['error']}")
+            continue
+        pred = r["prediction"] + (f"@{r['faulty_bearing']}" if r["faulty_bearing"] else "")
+        ok = ("ok" if r["correct"] else "--") if r["scored"] else "  "
+        bs = " ".join(f"{b['channel']}:{b['verdict'][:5]}" for b in r["bearings"])
+        click.echo(f"{r['file']:{w}s} {truth:22s} {pred:22s} {ok:2s}  {bs}  {r['evidence'][:100]}")
+    click.echo("")
+    if ev.failures:
+        click.echo(f"failed recordings ({ev.n_failed}):")
+        for f in ev.failures:
+            click.echo(f"  {f.file}: {f.error}")
+        click.echo("")
+    click.echo(ev.summary())
+    if len(ev.scored_table):
+        cm = ev.confusion
+        click.echo("confusion matrix of the machine verdict (rows: truth, columns: prediction):")
+        cw = max(len(c) for c in cm.columns) + 1
+        click.echo(" " * 17 + "".join(f"{c:>{cw}s}" for c in cm.columns))
+        for c, row in cm.iterrows():
+            click.echo(f"{c:16s} " + "".join(f"{int(v):>{cw}d}" for v in row.values))
+    click.echo("groups (correct/n, accuracy; bearings: false alarms = healthy bearings called faulty):")
+    for _, g in ev.groups().iterrows():
+        fa = (
+            ""
+            if g["false_alarms"] is None or g["false_alarms"] != g["false_alarms"]
+            else f"  false alarms {int(g['false_alarms'])}"
+        )
+        click.echo(f"  {g['group']:52s} {int(g['correct']):3d}/{int(g['n']):<3d} {g['accuracy']:.3f}{fa}")
+    click.echo(f"time: {wall:.1f} s ({ev.wall_time_s:.1f} s diagnosing)")
+
+
+def _write_machine_report(path: Path, ev, ds: str, root: Path, wall: float, overwrite: bool) -> None:
+    lines = [
+        f"# frbd evaluate {ds}: machine-level diagnosis ({ev.settings.get('classifier')})",
+        "",
+        f"- root: `{root}`",
+        f"- recordings: {ev.n_recordings}; {ev.summary()}",
+        f"- wall time: {wall:.1f} s",
+        "- settings: " + ", ".join(f"{k}={v}" for k, v in ev.settings.items()),
+        "",
+        "## Groups",
+        "",
+        "| group | correct | n | accuracy | false alarms |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for _, g in ev.groups().iterrows():
+        fa = (
+            ""
+            if g["false_alarms"] is None or g["false_alarms"] != g["false_alarms"]
+            else int(g["false_alarms"])
+        )
+        lines.append(f"| {g['group']} | {int(g['correct'])} | {int(g['n'])} | {g['accuracy']:.3f} | {fa} |")
+    if ev.failures:
+        lines += [
+            "",
+            f"## Failed recordings ({ev.n_failed})",
+            "",
+            "| file | truth | stage | reason |",
+            "|---|---|---|---|",
+        ]
+        lines += [f"| {f.file} | {f.truth} | {f.stage} | {_md(f.error)} |" for f in ev.failures]
+    lines += ["", "## Per recording", "",
+              "| file | truth | prediction | faulty bearing | ok | bearings | evidence |",
+              "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for r in ev.rows():
+        if r["prediction"] is None:
+            lines.append(
+                f"| {r['file']} | {r['truth']} | FAILED | - | - | - | {r['stage']} error: {_md(r['error'])} |"
+            )
+            continue
+        ok = ("yes" if r["correct"] else "no") if r["scored"] else "not scored"
+        bs = ", ".join(f"{b['channel']} {b['verdict']} ({b['confidence']})" for b in r["bearings"])
+        lines.append(
+            f"| {r['file']} | {r['truth']}@{r['truth_bearing']} | {r['prediction']} | "
+            f"{r['faulty_bearing']} | {ok} | "
+            f"{bs} | {_md(r['evidence'])} |"
+        )
+    text = "\n".join(lines) + "\n"
+    check_output_path(path, overwrite, "report")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)

@@ -30,8 +30,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pandas as pd
 
+from classify.features.windowing import windows_of
 from classify.models.rules import CLASSES, Diagnosis, EnvelopeRuleClassifier, RecordingAnalysis
-from frbd_data.errors import FrbdError, UnknownNameError, positive_number
+from frbd_data.errors import FrbdError, UnknownNameError
 from frbd_data.recordings.loaders import BATCH_ERRORS, LoadFailure, RecordingFailedError, failure_reason
 from frbd_data.recordings.recording import Recording
 
@@ -68,26 +69,6 @@ def is_scored(truth: str) -> bool:
     return str(truth) not in UNSCORED_LABELS
 
 
-def windows_of(recording: Recording, window_s: float = WINDOW_S) -> np.ndarray:
-    """Non-overlapping windows of ``window_s`` seconds; shape (n_windows, round(window_s fs)).
-
-    Raises
-    ------
-    FrbdError
-        If the signal is shorter than one window.
-    """
-    w_s = positive_number("window_s", window_s, "s")
-    n = int(round(w_s * recording.fs_hz))
-    x = np.asarray(recording.signal, dtype=np.float64)
-    if x.size < n or n < 16:
-        raise FrbdError(
-            f"{recording.recording_id or 'signal'}: {x.size} samples ({x.size / recording.fs_hz:.3g} s) are "
-            f"shorter than one analysis window of {w_s:g} s ({n} samples at {recording.fs_hz:g} Hz)"
-        )
-    nw = x.size // n
-    return x[: nw * n].reshape(nw, n)
-
-
 @dataclass(frozen=True)
 class RecordingDiagnosis:
     """One recording's diagnosis with the evidence behind it."""
@@ -120,6 +101,16 @@ class RecordingDiagnosis:
             "evidence": self.diagnosis.evidence_summary(),
             **_build_labels(r.extra),
             **{k: v for k, v in self.diagnosis.to_dict().items() if k != "prediction"},
+            # the machine-level fields, for a machine of this one sensor at its bearing
+            "faulty_bearing": None if self.prediction == "normal" else r.channel,
+            "bearings": [
+                {
+                    "channel": r.channel,
+                    "bearing_model": r.bearing.name,
+                    "verdict": self.prediction,
+                    "evidence": self.diagnosis.evidence_summary(),
+                }
+            ],
         }
 
 
@@ -191,6 +182,8 @@ class RecordingFailure:
             "bearing": None if r is None else r.bearing.name,
             "channel": None if r is None else r.channel,
             **_build_labels(self.extra),
+            "faulty_bearing": None,
+            "bearings": [],
         }
 
 

@@ -696,3 +696,64 @@ def family_evidence(
             significant=significant,
         )
     return out
+
+
+# ---- discrete/random separation ------------------------------------------------------------
+def drs_gain(
+    X, fs_hz: float, *, segment_s: float = 0.25, delay_s: float = 0.1
+) -> tuple[np.ndarray, np.ndarray]:
+    """Discrete/random separation (Antoni & Randall 2004): the share of each frequency's power that
+    is deterministic (discrete lines of the shaft, gears, electrical supply).
+
+    The cross-spectrum of the signal with itself delayed by ``delay_s`` keeps what stays coherent
+    over that delay (periodic components) and averages away what does not (noise, and the bearing's
+    impacts, whose random slip decorrelates them at the resonance frequencies). Welch averages over
+    Hann-windowed segments of ``segment_s`` from every window of ``X``:
+    ``g(f) = |S_{x,x_delay}(f)| / sqrt(S_xx(f) S_{x_delay,x_delay}(f))`` in [0, 1].
+
+    Parameters
+    ----------
+    X : array-like of shape (n_windows, n_samples)
+    fs_hz : float
+    segment_s, delay_s : float
+        Segment length and delay in s; ``segment_s + delay_s`` must fit in a window.
+
+    Returns
+    -------
+    (freqs_hz, gain) : ndarrays of shape (n_bins,)
+        The deterministic share ``g`` at the segment's frequency grid ``fs / round(segment_s fs)``.
+    """
+    a = check_batch(X)
+    fs = positive_number("fs_hz", fs_hz, "Hz")
+    L = int(round(positive_number("segment_s", segment_s, "s") * fs))
+    d = int(round(positive_number("delay_s", delay_s, "s") * fs))
+    n = a.shape[1]
+    if L + d > n or L < 16:
+        raise FrbdError(
+            f"DRS needs windows of at least segment + delay = {(L + d) / fs:.3g} s; these last {n / fs:.3g} s"
+        )
+    step = max(L // 2, 1)
+    starts = np.arange(0, n - L - d + 1, step)
+    w = np.hanning(L)
+    idx = starts[:, None] + np.arange(L)[None, :]
+    x0 = a[:, idx] * w  # (n_windows, n_segments, L)
+    x1 = a[:, idx + d] * w
+    F0 = sfft.rfft(x0 - x0.mean(axis=-1, keepdims=True), axis=-1)
+    F1 = sfft.rfft(x1 - x1.mean(axis=-1, keepdims=True), axis=-1)
+    s01 = np.abs((np.conj(F0) * F1).sum(axis=(0, 1)))
+    s00 = (np.abs(F0) ** 2).sum(axis=(0, 1))
+    s11 = (np.abs(F1) ** 2).sum(axis=(0, 1))
+    den = np.sqrt(s00 * s11)
+    g = np.zeros_like(s01)
+    np.divide(s01, den, out=g, where=den > 0)
+    return np.arange(g.size) * fs / L, np.clip(g, 0.0, 1.0)
+
+
+def drs_random_spectra(
+    Xf: np.ndarray, n_samples: int, fs_hz: float, freqs_hz: np.ndarray, gain: np.ndarray
+) -> np.ndarray:
+    """Window spectra with the deterministic share removed: ``X(f) (1 - g(f))``, ``g`` of
+    :func:`drs_gain` interpolated to the windows' frequency grid."""
+    f = np.arange(Xf.shape[1]) * fs_hz / n_samples
+    g = np.interp(f, freqs_hz, gain)
+    return Xf * (1.0 - g)[None, :]

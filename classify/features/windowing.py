@@ -22,7 +22,15 @@ import pandas as pd
 from frbd_data.errors import FrbdError, positive_number
 from frbd_data.recordings.recording import Recording, Windows, segment
 
-__all__ = ["WINDOW_S", "as_si", "bearings_of", "dataset_recordings", "dataset_windows", "recording_windows"]
+__all__ = [
+    "WINDOW_S",
+    "as_si",
+    "bearings_of",
+    "dataset_recordings",
+    "dataset_windows",
+    "recording_windows",
+    "windows_of",
+]
 
 #: Default window in s (the rule-based diagnoser's).
 WINDOW_S = 1.0
@@ -139,3 +147,23 @@ def _groups(meta: pd.DataFrame) -> list[tuple[tuple, np.ndarray]]:
     for i, k in enumerate(keys):
         index.setdefault(k, []).append(i)
     return [(k, np.asarray(v, dtype=np.intp)) for k, v in index.items()]
+
+
+def windows_of(recording: Recording, window_s: float = WINDOW_S) -> np.ndarray:
+    """Non-overlapping windows of ``window_s`` seconds; shape (n_windows, round(window_s fs)).
+
+    Raises
+    ------
+    FrbdError
+        If the signal is shorter than one window.
+    """
+    w_s = positive_number("window_s", window_s, "s")
+    n = int(round(w_s * recording.fs_hz))
+    x = np.asarray(recording.signal, dtype=np.float64)
+    if x.size < n or n < 16:
+        raise FrbdError(
+            f"{recording.recording_id or 'signal'}: {x.size} samples ({x.size / recording.fs_hz:.3g} s) are "
+            f"shorter than one analysis window of {w_s:g} s ({n} samples at {recording.fs_hz:g} Hz)"
+        )
+    nw = x.size // n
+    return x[: nw * n].reshape(nw, n)

@@ -73,6 +73,8 @@ from classify.features.envelope import (
     band_ses,
     band_tree,
     default_max_lag_hz,
+    drs_gain,
+    drs_random_spectra,
     family_evidence,
     prewhiten_spectra,
     spectral_kurtosis,
@@ -233,6 +235,10 @@ class EnvelopeRuleClassifier(ClassifierMixin, BaseEstimator):
         :class:`~frbd_data.bearings.KinematicBearing` (fault orders only).
     prewhiten : bool
         Cepstrum pre-whitening before the envelope (default True).
+    drs : bool
+        Remove the discrete components by discrete/random separation first
+        (:func:`classify.features.envelope.drs_gain`; default False). Smith & Randall's third
+        benchmark method is ``drs=True, prewhiten=False``.
     n_harmonics : int
         Harmonics 1..k of each family searched (default 5).
     min_harmonics : int
@@ -274,6 +280,7 @@ class EnvelopeRuleClassifier(ClassifierMixin, BaseEstimator):
         "speed_rpm": [Interval(Real, 0, None, closed="neither")],
         "bearing": [str, Bearing, KinematicBearing],
         "prewhiten": ["boolean"],
+        "drs": ["boolean"],
         "n_harmonics": [Interval(Integral, 1, 20, closed="both")],
         "min_harmonics": [Interval(Integral, 1, 20, closed="both")],
         "slip": [Interval(Real, 0, 0.2, closed="both")],
@@ -291,6 +298,7 @@ class EnvelopeRuleClassifier(ClassifierMixin, BaseEstimator):
         bearing: str | Bearing | KinematicBearing = "6205-2RS",
         *,
         prewhiten: bool = True,
+        drs: bool = False,
         n_harmonics: int = 5,
         min_harmonics: int = 3,
         slip: float = 0.02,
@@ -304,6 +312,7 @@ class EnvelopeRuleClassifier(ClassifierMixin, BaseEstimator):
         self.speed_rpm = speed_rpm
         self.bearing = bearing
         self.prewhiten = prewhiten
+        self.drs = drs
         self.n_harmonics = n_harmonics
         self.min_harmonics = min_harmonics
         self.slip = slip
@@ -421,6 +430,8 @@ class EnvelopeRuleClassifier(ClassifierMixin, BaseEstimator):
         min_bw = max_lag if self.min_bandwidth_hz is None else float(self.min_bandwidth_hz)
         f_top = fs / 2.0 if self.f_max_hz is None else min(float(self.f_max_hz), fs / 2.0)
         Xf = window_spectra(a)
+        if self.drs:
+            Xf = drs_random_spectra(Xf, n, fs, *drs_gain(a, fs))
         if self.prewhiten:
             Xf = prewhiten_spectra(Xf)
         bands = band_tree(n, fs, f_max_hz=f_top, min_bandwidth_hz=min_bw)

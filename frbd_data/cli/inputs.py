@@ -14,7 +14,7 @@ from pathlib import Path
 
 from frbd_data.errors import FrbdError, UnknownNameError
 
-__all__ = ["BUILT", "is_built", "load_one"]
+__all__ = ["BUILT", "is_built", "load_machine", "load_one"]
 
 #: ``--dataset`` value of a bearing-datasets build (or an ``frbd sweep`` folder).
 BUILT = "datasets"
@@ -99,6 +99,96 @@ def load_one(
         return load_recording(file, "mfpt", channel, speed_rpm=speed_rpm, bearing=b)
     rec = load_recording(file, kind, channel, speed_rpm=speed_rpm)
     return rec if b is None else replace(rec, bearing=b)
+
+
+def load_machine(
+    file: Path,
+    dataset: str,
+    channel: str,
+    bearing: str | None,
+    speed_rpm,
+    fs_hz,
+    *,
+    signal: str | None = None,
+    where: Sequence[str] = (),
+    root: Path | str | None = None,
+):
+    """The machine FILE and the options name: with ``channel`` 'auto', every sensor of it.
+
+    * a CWRU .mat file: all its channels (:func:`~frbd_data.recordings.machine.load_cwru_machine`:
+      DE at the 6205-2RS, FE at the 6203-2RS, BA a witness); ``--bearing`` is refused (each sensor
+      has its own bearing), ``--rpm`` applies to all;
+    * a build's recording (``signal`` a recording id, or ``where`` terms that leave the signals of
+      one recording): all its signals, each at the bearing its sensor location names;
+    * anything else, or an explicit channel: the one recording :func:`load_one` reads, as a machine
+      of one sensor at its bearing.
+
+    Raises
+    ------
+    FrbdError, UnknownNameError
+        As :func:`load_one`.
+    """
+    from frbd_data.recordings.machine import load_cwru_machine, machine_of
+
+    auto = str(channel).strip().lower() == "auto"
+    ds = dataset.strip().lower()
+    file = Path(file)
+    built_opts = signal is not None or bool(where) or root is not None
+    if auto and (ds == BUILT or (ds == "auto" and (is_built(file) or (built_opts and not file.is_file())))):
+        m = _built_machine(file, bearing, speed_rpm, fs_hz, signal, where, root)
+        if m is not None:
+            return m
+    if auto and not built_opts and file.is_file() and ds in ("auto", "cwru") and fs_hz is None:
+        from frbd_data.recordings.loaders import dataset_of
+
+        if file.suffix.lower() == ".mat" and (ds == "cwru" or dataset_of(file) == "cwru"):
+            if bearing is not None:
+                raise FrbdError(
+                    "--bearing does not apply to a whole CWRU machine (each sensor sits at its own "
+                    "bearing); give --channel DE or FE with it"
+                )
+            return load_cwru_machine(file, speed_rpm=speed_rpm)
+    return machine_of(
+        load_one(file, dataset, channel, bearing, speed_rpm, fs_hz, signal=signal, where=where, root=root)
+    )
+
+
+def _built_machine(file: Path, bearing, speed_rpm, fs_hz, signal, where, root):
+    """The machine of a build's recording, or None when the selection is one signal."""
+    from frbd_data.recordings.built import open_built
+    from frbd_data.recordings.machine import machines_of_built
+
+    if fs_hz is not None:
+        raise FrbdError("--fs does not apply to a bearing-datasets build: each signal carries its rate")
+    built = open_built(file, root=root, where=list(where or ()))
+    meta = built.metadata
+    if signal is not None and str(signal).strip() in set(meta["signal_id"].astype(str)):
+        return None
+    if signal is not None:
+        rows = meta[meta["recording_id"].astype(str) == str(signal).strip()]
+        if rows.empty:
+            built.find_signal(signal, None)  # raises: unknown name, with close matches
+    else:
+        rows = meta
+    rids = sorted(set(rows["recording_id"].astype(str)))
+    if len(rids) != 1 or len(rows) == 1:
+        if len(rids) > 1:
+            shown = ", ".join(rids[:4]) + (", ..." if len(rids) > 4 else "")
+            raise FrbdError(
+                f"the selection holds {len(rids)} recordings of {built.name} ({shown}): name one with "
+                "--signal RECORDING_ID or narrow the where terms"
+            )
+        return None
+    if bearing is not None or speed_rpm is not None:
+        raise FrbdError(
+            "--bearing and --rpm apply to one signal: give its signal id with --signal, or --channel"
+        )
+    one = open_built(file, root=root, where=[*list(where or ()), f"recording_id={rids[0]}"])
+    for item in machines_of_built(one.iter_signals()):
+        if not getattr(item, "ok", True):
+            raise FrbdError(f"signal {item.signal_id}: {item.error}")
+        return item
+    raise FrbdError(f"recording {rids[0]!r} of {built.name} has no signal to diagnose")
 
 
 def _load_built(file: Path, channel, bearing, speed_rpm, fs_hz, signal, where, root):

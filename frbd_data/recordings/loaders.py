@@ -50,6 +50,7 @@ __all__ = [
     "BATCH_ERRORS",
     "LoadFailure",
     "RecordingFailedError",
+    "cwru_files",
     "cwru_table",
     "dataset_of",
     "failure_reason",
@@ -334,8 +335,9 @@ def load_cwru(
     path : str or Path
         The original file as downloaded (``105.mat``); its number gives the labels.
     channel : {'DE', 'FE', 'BA', 'auto'}
-        Drive-end or fan-end housing accelerometer, or base plate. 'auto': FE for fan-end fault
-        records, DE otherwise.
+        Drive-end or fan-end housing accelerometer, or base plate. 'auto': DE, the channel every
+        file has (never chosen from the label; all channels of a file together:
+        :func:`~frbd_data.recordings.machine.load_cwru_machine`).
     file_number : int, optional
         The file's CWRU number when the file was renamed.
     speed_rpm : float, optional
@@ -366,8 +368,8 @@ def load_cwru(
     row = _cwru_table().loc[number]
     mat = _read_mat(p)
     prefix, arrays = _cwru_arrays(mat, number, p)
-    if ch == "AUTO":
-        ch = "FE" if row["fault_end"] == "FE" else "DE"
+    if ch == "AUTO":  # never from the label: the drive-end sensor, which every file has
+        ch = "DE"
     if ch not in arrays:
         raise FrbdError(
             f"'{p}' has no {ch} channel (X{prefix}_{ch}_time); channels present: "
@@ -442,21 +444,8 @@ def load_cwru_dir(
         ``errors="raise"``, every error of :func:`load_cwru`.
     """
     _check_errors(errors)
-    r = Path(root)
-    if not r.is_dir():
-        raise FrbdError(f"CWRU folder '{r}' does not exist or is not a folder")
     _cwru_channel(channel)
-    table = _cwru_table()
-    files: dict[int, Path] = {}
-    for p in r.rglob("*.mat"):
-        if p.stem.isdigit() and int(p.stem) in table.index:
-            n = int(p.stem)
-            if n in files:
-                raise FrbdError(f"CWRU file {n} is twice under '{r}': '{files[n]}' and '{p}'")
-            files[n] = p
-    if not files:
-        raise FrbdError(f"no CWRU .mat file of the table (named by number, e.g. 105.mat) under '{r}'")
-    paths = [files[n] for n in sorted(files)]
+    paths = cwru_files(root)
     return load_each(
         paths,
         lambda p: load_cwru(p, channel),
@@ -467,17 +456,42 @@ def load_cwru_dir(
     )
 
 
-def _cwru_failure(path: Path, channel: str, reason: str) -> LoadFailure:
-    """A CWRU file that failed to load, with its labels from the table."""
+def cwru_files(root) -> list[Path]:
+    """The CWRU .mat files of the table under ``root`` (recursively), sorted by file number.
+
+    Raises
+    ------
+    FrbdError
+        If ``root`` is not a folder, holds no CWRU file, or holds one file number twice.
+    """
+    r = Path(root)
+    if not r.is_dir():
+        raise FrbdError(f"CWRU folder '{r}' does not exist or is not a folder")
+    table = _cwru_table()
+    files: dict[int, Path] = {}
+    for p in r.rglob("*.mat"):
+        if p.stem.isdigit() and int(p.stem) in table.index:
+            n = int(p.stem)
+            if n in files:
+                raise FrbdError(f"CWRU file {n} is twice under '{r}': '{files[n]}' and '{p}'")
+            files[n] = p
+    if not files:
+        raise FrbdError(f"no CWRU .mat file of the table (named by number, e.g. 105.mat) under '{r}'")
+    return [files[n] for n in sorted(files)]
+
+
+def _cwru_failure(path: Path, channel: str, reason: str, *, machine: bool = False) -> LoadFailure:
+    """A CWRU file that failed to load, with its labels from the table (``machine``: the id of the
+    whole file, 'cwru/<number>', as :func:`~frbd_data.recordings.machine.load_cwru_machine` names it)."""
     row = _cwru_table().loc[int(path.stem)]
     ch = _cwru_channel(channel)
     if ch == "AUTO":
-        ch = "FE" if row["fault_end"] == "FE" else "DE"
+        ch = "DE"
     return LoadFailure(
         source_file=str(path),
         error=reason,
         dataset="cwru",
-        recording_id=f"cwru/{int(row['file_number'])}/{ch}",
+        recording_id=f"cwru/{int(row['file_number'])}" + ("" if machine else f"/{ch}"),
         label=row["label"],
         fault_type=row["fault_type"],
         extra={
