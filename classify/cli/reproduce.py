@@ -38,7 +38,15 @@ def reproduce() -> None:
     help="A frbd benchmark report folder (with results.json) for the Sec. 3.3 comparison.",
 )
 @click.option("--overwrite", is_flag=True, help="Write into a non-empty --out folder.")
-def paper(out_dir, quick, cwru_root, benchmark_dir, overwrite):
+@click.option(
+    "--physics",
+    type=click.Choice(["v1", "v2"]),
+    default="v1",
+    show_default=True,
+    help="Simulator physics: v1 the default model, v2 multirate stepping, shaft unbalance and the "
+    "traction-driven cage.",
+)
+def paper(out_dir, quick, cwru_root, benchmark_dir, overwrite, physics):
     """Wang et al. (Machines 2025): Tables 3-4, Figs. 5-7 and 9-13, Sec. 3.3, each beside the paper.
 
     Writes figures, tables, report.md and claims.json (claim, paper, frbd, holds) to --out.
@@ -52,10 +60,12 @@ def paper(out_dir, quick, cwru_root, benchmark_dir, overwrite):
         progress=True,
         benchmark_dir=benchmark_dir,
         overwrite=overwrite,
+        physics=physics,
     )
     claims = res["claims"]
     click.echo(
         f"{res['n_holds']} of {len(claims)} claims hold ({'quick' if quick else 'full'} run, "
+        f"physics {physics}, "
         f"{res['elapsed_s']:.0f} s)"
     )
     for c in claims:

@@ -104,23 +104,31 @@ CWRU_MISSING = "skipped: CWRU folder not found (pass --cwru ROOT)"
 @dataclass(frozen=True)
 class Settings:
     """Run settings: signal length ``duration_s`` (also the analysis window), output rate
-    ``fs_hz``, and the ``seeds`` averaged for the RMS/MAX statistics."""
+    ``fs_hz``, the ``seeds`` averaged for the RMS/MAX statistics and the simulator's ``physics``
+    preset (``v1`` the default model, ``v2`` every option of simulator v2 on:
+    :func:`frbd_data.physics.simulator.model_for`)."""
 
     quick: bool
     duration_s: float
     fs_hz: float
     seeds: tuple[int, ...]
+    physics: str = "v1"
 
     @property
     def seed(self) -> int:
         return self.seeds[0]
 
 
-def settings_for(quick: bool) -> Settings:
-    """The full run (4 s signals, seeds 0-2) or the quick one (1 s, seed 0)."""
+def settings_for(quick: bool, physics: str = "v1") -> Settings:
+    """The full run (4 s signals, seeds 0-2) or the quick one (1 s, seed 0), with the simulator's
+    ``physics`` preset."""
+    from frbd_data.physics.simulator import PHYSICS
+
+    if physics not in PHYSICS:
+        raise FrbdError(f"physics must be one of {', '.join(PHYSICS)}, got {physics!r}")
     if quick:
-        return Settings(True, 1.0, 12_000.0, (0,))
-    return Settings(False, 4.0, 12_000.0, (0, 1, 2))
+        return Settings(True, 1.0, 12_000.0, (0,), physics)
+    return Settings(False, 4.0, 12_000.0, (0, 1, 2), physics)
 
 
 @dataclass
@@ -178,14 +186,14 @@ def _sim(
 ):
     """One simulation at the paper's defaults, changing only the given parameters."""
     from frbd_data.physics.defects import Spall
-    from frbd_data.physics.simulator import ModelOptions, Operating, simulate
+    from frbd_data.physics.simulator import Operating, model_for, simulate
 
     d = None if location is None else Spall(location, *size, angle_deg=angle_deg)
     return simulate(
         BEARING,
         Operating(speed_rpm=speed_rpm, load_n=load_n),
         d,
-        ModelOptions(races=races, lubrication=lubrication),
+        model_for(s.physics, races, lubrication),
         s.duration_s,
         s.fs_hz,
         s.seed if seed is None else seed,
@@ -658,7 +666,7 @@ def angles(s: Settings, cwru_root: Path | None = None) -> Item:
     for a, num in CWRU_ANGLES.items():
         p = _cwru_file(cwru_root, num)
         if p is not None:
-            rec = as_si(load_cwru(p, "auto"))
+            rec = as_si(load_cwru(p, "FE"))
             x = np.asarray(rec.signal)
             real[a] = (x, rec.fs_hz, num)
             rows.append(
@@ -1092,7 +1100,7 @@ def table4(s: Settings, cwru_root: Path | None = None) -> Item:
         ("outer", "bpfo", PAPER["table4_outer"]),
         ("inner", "bpfi", PAPER["table4_inner"]),
     ):
-        rec = load_cwru(files[loc], "auto")
+        rec = load_cwru(files[loc], "FE")
         sim = _sim(s, location=loc, speed_rpm=rec.speed_rpm)
         es = _ses(sim.to_recording(recording_id=f"paper/table4/{loc}"), s.duration_s)
         ex = _ses(rec, s.duration_s)
@@ -1341,7 +1349,8 @@ def _report(
         "# frbd reproduction of Wang et al. (Machines 2025, 13, 499)",
         "",
         f"Mode: {'quick' if s.quick else 'full'} ({s.duration_s:g} s signals at {s.fs_hz:g} Hz, seeds "
-        f"{', '.join(map(str, s.seeds))}); {elapsed_s:.0f} s on this machine. SKF 6203-2RS, FRBD model with "
+        f"{', '.join(map(str, s.seeds))}), simulator physics {s.physics}; {elapsed_s:.0f} s on this machine. "
+        "SKF 6203-2RS, FRBD model with "
         "grease, 1797 rpm, 50 N, spall H 0.3, L 0.4, r 0.15 mm at the load-zone centre unless stated; "
         "simulator defaults otherwise, nothing tuned per figure.",
         f"CWRU data: {cwru_root if cwru_root else 'not found (real-data parts skipped)'}. "
@@ -1379,6 +1388,7 @@ def reproduce_paper(
     *,
     benchmark_dir=None,
     overwrite: bool = False,
+    physics: str = "v1",
 ) -> dict:
     """Regenerate the paper's results and write them to ``out_dir``.
 
@@ -1397,6 +1407,9 @@ def reproduce_paper(
         A ``frbd benchmark`` report folder holding ``results.json`` (Sec. 3.3).
     overwrite : bool
         Write into a non-empty ``out_dir``.
+    physics : str
+        The simulator's physics preset: ``v1`` (the default model) or ``v2`` (multirate stepping,
+        shaft unbalance G 6.3, traction-driven cage; :meth:`frbd_data.physics.simulator.ModelOptions.v2`).
 
     Returns
     -------
@@ -1410,6 +1423,7 @@ def reproduce_paper(
         Non-empty ``out_dir`` without ``overwrite``, a missing ``cwru_root``, a ``benchmark_dir``
         without ``results.json``.
     """
+    s = settings_for(quick, physics)
     out = Path(out_dir)
     _check_out_dir(out, overwrite)
     if cwru_root is not None:
@@ -1426,7 +1440,6 @@ def reproduce_paper(
                 f"benchmark folder '{bdir}' has no results.json (run frbd benchmark ... --report DIR)"
             )
     out.mkdir(parents=True, exist_ok=True)
-    s = settings_for(quick)
     t0 = time.perf_counter()
     steps: list[tuple[str, Callable[[], Item]]] = [
         ("Table 3", lambda: table3(s)),
@@ -1471,6 +1484,7 @@ def reproduce_paper(
         "out_dir": str(out),
         "elapsed_s": elapsed,
         "quick": quick,
+        "physics": s.physics,
         "claims": claims,
         "files": files,
         "n_holds": sum(c["holds"] for c in claims),

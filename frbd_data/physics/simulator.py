@@ -48,6 +48,7 @@ from frbd_data.bearings import Bearing, KinematicBearing, catalogue
 from frbd_data.errors import FrbdError
 from frbd_data.physics import contact
 from frbd_data.physics._kernels import BALL, INNER, OUTER, integrate
+from frbd_data.physics._kernels_v2 import integrate_v2
 from frbd_data.physics.defects import Spall
 
 G = contact.G_M_S2
@@ -116,7 +117,10 @@ class Rig:
     ``housing_mass_kg``/``housing_stiffness_n_m``/``housing_damping_ratio``: outer ring with its
     housing as one rigid mass on its mount; ``outer_foundation_n_m2``/``inner_foundation_n_m2``:
     radial stiffness per unit circumference supporting the outer ring (housing bore) and the
-    inner ring (shaft seat) for their flexural modes.
+    inner ring (shaft seat) for their flexural modes; ``shaft_support_stiffness_n_m``: the rest of
+    the rotor (its other bearing, the coupling) holding the shaft at its static position (v2 kernel
+    only; 0, the default, is the free shaft mass of the paper's model). An inner-ring runout
+    (``ModelOptions.runout_um``) acts through it: on a free shaft it only shifts the shaft.
     """
 
     shaft_mass_kg: float = 1.0
@@ -125,8 +129,10 @@ class Rig:
     housing_damping_ratio: float = 0.05
     outer_foundation_n_m2: float = 2.0e9
     inner_foundation_n_m2: float = 3.0e11
+    shaft_support_stiffness_n_m: float = 0.0
 
     def __post_init__(self):
+        _finite("shaft_support_stiffness_n_m", self.shaft_support_stiffness_n_m, lo=0.0, hi=1e10)
         for name in ("shaft_mass_kg", "housing_mass_kg", "housing_stiffness_n_m"):
             _finite(name, getattr(self, name), lo=0.0, lo_open=True)
         _finite("housing_damping_ratio", self.housing_damping_ratio, lo=0.0, hi=0.99)
@@ -198,7 +204,20 @@ class ModelOptions:
     periodic (Smith & Randall 2015, the CWRU ball records). ``ball_spin_slip``: relative
     random fluctuation of the defective ball's spin speed (std per ball-pass interval, a random
     walk of its spin phase like the cage slip): balls slip, so a ball defect's impacts drift off
-    the kinematic 2xBSF; 0 (default) is the kinematic spin of the paper."""
+    the kinematic 2xBSF; 0 (default) is the kinematic spin of the paper.
+
+    Simulator v2 (all off by default, which keeps the default model's output bit for bit;
+    :meth:`ModelOptions.v2` turns them on; docs/physics.md, "Simulator v2 options"):
+    ``multirate``: coarse steps from the step rule without its defect-edge limit, fine steps only
+    near a defect, a contact opening or closing and while an impact rings down;
+    ``unbalance_grade_mm_s``: shaft unbalance of balance grade G (ISO 21940-11: e omega = G), a force
+    m e omega^2 rotating with the shaft, ``unbalance_mass_kg`` the unbalanced rotor mass (None: the
+    mass whose weight the bearing carries, (load_n + shaft weight) / g); ``runout_um``: inner-raceway
+    runout (eccentricity to the shaft axis), which loads the contacts only where the rest of the
+    rotor holds the shaft (``Rig.shaft_support_stiffness_n_m``); ``cage``: 'kinematic' (default) or
+    'traction', the cage and ball set driven by the traction of the loaded balls against
+    Palmgren's friction moments, with the traction curve ``traction_limit`` (None: 0.04 grease, 0.1
+    dry) and ``traction_slip_scale`` (None: 0.02 grease, 0.005 dry)."""
 
     races: str = "flexible"
     lubrication: str = "grease"
@@ -213,8 +232,27 @@ class ModelOptions:
     defect_profile_radius: str = "ball"
     ball_wander: float = 0.0
     ball_spin_slip: float = 0.0
+    multirate: bool = False
+    unbalance_grade_mm_s: float = 0.0
+    unbalance_mass_kg: float | None = None
+    runout_um: float = 0.0
+    cage: str = "kinematic"
+    traction_limit: float | None = None
+    traction_slip_scale: float | None = None
 
     def __post_init__(self):
+        if not isinstance(self.multirate, bool):
+            raise FrbdError(f"multirate must be true or false, got {self.multirate!r}")
+        _finite("unbalance_grade_mm_s", self.unbalance_grade_mm_s, lo=0.0, hi=4000.0, unit=" mm/s")
+        if self.unbalance_mass_kg is not None:
+            _finite("unbalance_mass_kg", self.unbalance_mass_kg, lo=0.0, lo_open=True, unit=" kg")
+        _finite("runout_um", self.runout_um, lo=0.0, hi=100.0, unit=" um")
+        if self.cage not in ("kinematic", "traction"):
+            raise FrbdError(f"cage must be 'kinematic' or 'traction', got {self.cage!r}")
+        if self.traction_limit is not None:
+            _finite("traction_limit", self.traction_limit, lo=0.0, lo_open=True, hi=1.0)
+        if self.traction_slip_scale is not None:
+            _finite("traction_slip_scale", self.traction_slip_scale, lo=0.0, lo_open=True, hi=0.5)
         _finite("ball_wander", self.ball_wander, lo=0.0, hi=1.0)
         _finite("ball_spin_slip", self.ball_spin_slip, lo=0.0, hi=1.0)
         if self.defect_profile_radius not in ("ball", "relative"):
@@ -238,6 +276,36 @@ class ModelOptions:
     @property
     def variant(self) -> str:
         return f"{self.races}_{self.lubrication}"
+
+    @classmethod
+    def v2(cls, races: str = "flexible", lubrication: str = "grease", **kw) -> ModelOptions:
+        """Every option of the simulator's v2 physics on (``physics="v2"`` of ``frbd reproduce
+        paper``): multirate stepping, shaft unbalance of balance grade G 6.3 (ISO 21940-11, electric
+        motors) and the traction-driven cage. ``kw`` overrides any field."""
+        opts = dict(multirate=True, unbalance_grade_mm_s=6.3, cage="traction")
+        opts.update(kw)
+        return cls(races, lubrication, **opts)
+
+    @property
+    def uses_v2(self) -> bool:
+        """True when an option of the v2 kernel is on (the default model runs the v1 kernel)."""
+        return (
+            self.multirate or self.unbalance_grade_mm_s > 0 or self.runout_um > 0 or self.cage != "kinematic"
+        )
+
+
+#: named physics presets: ``v1`` the default model, ``v2`` every new option on
+PHYSICS = ("v1", "v2")
+
+
+def model_for(physics: str, races: str = "flexible", lubrication: str = "grease", **kw) -> ModelOptions:
+    """The ModelOptions of a named physics preset (``v1``: today's default model; ``v2``:
+    :meth:`ModelOptions.v2`)."""
+    if physics == "v1":
+        return ModelOptions(races, lubrication, **kw)
+    if physics == "v2":
+        return ModelOptions.v2(races, lubrication, **kw)
+    raise FrbdError(f"physics must be one of {', '.join(PHYSICS)}, got {physics!r}")
 
 
 @dataclass(frozen=True)
@@ -389,10 +457,25 @@ def _slip_knots(rng, n_balls, slip, n_knots):
     return rng.normal(0.0, sigma, size=(n_knots, n_balls))
 
 
-def _transfer_sos(sensor: Sensor, f_int: float):
-    """Second-order sections of the transfer path at the integration rate (bilinear, prewarped)."""
+def _transfer_sos(sensor: Sensor, f_int: float, compensate: bool = False):
+    """Second-order sections of the transfer path at the integration rate (bilinear, prewarped).
+
+    ``compensate`` (the multirate v2 kernel, which records at the coarse rate, 6x the output rate
+    by default): the exact zero-order-hold discretisation of each resonance instead (the sensor
+    value of a step is its mean acceleration, a piecewise-constant input), with the boxcar's
+    sinc(f / f_int) at the resonance undone. At 6x the bilinear map narrows a 3 kHz resonance
+    and with the boxcar loses about 1.2 % of an impulsive signal's RMS against the analog path,
+    this about 0.1 % (docs/physics.md)."""
     sections = []
     for f, z, w in zip(sensor.resonances_hz, sensor.damping_ratios, sensor.weights, strict=True):
+        if compensate:
+            wn = 2.0 * math.pi * f
+            g = w / float(np.sinc(f / f_int))
+            bd, ad, _ = scipy.signal.cont2discrete(
+                ([2 * z * wn * g, wn * wn * g], [1.0, 2 * z * wn, wn * wn]), 1.0 / f_int, method="zoh"
+            )
+            sections.append((np.ravel(bd), np.asarray(ad)))
+            continue
         wn = 2.0 * f_int * math.tan(math.pi * f / f_int)  # prewarped: exact at the resonance
         b, a = scipy.signal.bilinear([2 * z * wn * w, wn * wn * w], [1.0, 2 * z * wn, wn * wn], fs=f_int)
         sections.append((b, a))
@@ -472,15 +555,24 @@ def _step_size(b, op, opts, rig, dlist, qs, lin, cehl, fs_hz) -> dict:
         dt_max = min(dt_max, 2.0 * opts.step_safety * m_light / c_contact)
     # a tenth of the time to roll over the rounded edge of the smallest defect
     surface_speed = b.outer_raceway_radius_m * (2 * math.pi * op.speed_rpm / 60.0) * b.fault_orders()["ftf"]
+    dt_edge = math.inf
     for d in dlist:
-        dt_max = min(dt_max, max(d.edge_radius_m, 0.1 * d.length_m) / surface_speed / 10.0)
+        dt_edge = min(dt_edge, max(d.edge_radius_m, 0.1 * d.length_m) / surface_speed / 10.0)
+    if not opts.multirate:
+        dt_max = min(dt_max, dt_edge)
+    m_rule = max(MIN_OVERSAMPLING, math.ceil(1.0 / (fs_hz * dt_max)))
     if opts.dt_s is not None:
         m = max(1, round(1.0 / (opts.dt_s * fs_hz)))
     else:
-        m = max(MIN_OVERSAMPLING, math.ceil(1.0 / (fs_hz * dt_max)))
+        m = m_rule
+    # multirate: fine substeps near a defect; their number from the rule's own coarse step, so
+    # that halving dt_s halves both steps (the convergence check)
+    # (at least 2: the stability refinement of the kernel halves the step)
+    n_sub = max(2, math.ceil(1.0 / (m_rule * fs_hz) / dt_edge)) if opts.multirate else 1
     return {
         "m": m,
         "dt_s": 1.0 / (m * fs_hz),
+        "n_sub": n_sub,
         "omega_max": max(omega_contact, omega_mode),
         "omega_ext": omega_ext,
     }
@@ -528,6 +620,195 @@ def _defect_arrays(b: Bearing, dlist: list[Spall], opts: ModelOptions) -> tuple:
 # The integrator simulate() calls; tests swap in the slow reference (tests/reference_model.py),
 # which takes the same arguments.
 _INTEGRATOR = integrate
+# The v2 kernel (multirate, unbalance/runout, traction cage); its twin: tests/reference_model_v2.py
+_INTEGRATOR_V2 = integrate_v2
+
+#: ISO 76 factor f0 of the basic static load rating C0 = f0 Z D^2 (N, mm) of a deep-groove ball
+#: bearing near gamma = 0.2-0.25 (ISO 76 Table 1 gives 13.0-14.1 there); used only for the
+#: load-dependent friction moment of the cage drag
+ISO76_F0 = 13.5
+#: Palmgren's load-independent friction factor f0 of a grease-lubricated deep-groove ball bearing
+#: (Harris & Kotzalas: 0.7-2 for grease; the middle of the usual 0.75-1.5 of sealed bearings)
+PALMGREN_F0_GREASE = 1.0
+#: traction curve mu(s) = mu_lim (1 - exp(-|s|/s_c)): limiting traction and saturation slide-to-roll
+#: ratio; grease EHL 0.04 and 0.02 (limiting 0.03-0.06, linear region to SRR ~1-2 %); dry
+#: (boundary) contacts 0.1 and 0.005 (Coulomb-like creep, saturation at creepages ~ mu a / R)
+TRACTION = {"grease": (0.04, 0.02), "dry": (0.10, 0.005)}
+
+
+#: multirate: a coarse step is refined while the contact-stiffened ring modes reach omega dt of this
+STABILITY_OMEGA_DT = 1.9
+#: multirate: also refine the coarse steps in which a ball's contact opens or closes
+REFINE_CONTACT = True
+#: multirate: keep the fine step this long after a ball leaves a defect window (s): the impact
+#: rings down in the contacts and the stiff ring modes (several periods of the >= 10 kHz modes)
+REFINE_HOLD_S = 3e-4
+
+
+def ball_mass_kg(bearing: Bearing) -> float:
+    """Mass of one ball, rho pi D^3 / 6 (kg)."""
+    return bearing.density_kg_m3 * math.pi * bearing.ball_diameter_m**3 / 6.0
+
+
+def centrifugal_force_n(bearing: Bearing, speed_rpm: float) -> float:
+    """Centrifugal force of a ball on the outer race at the kinematic cage speed,
+    m_b (d_m / 2) omega_cage^2 (N)."""
+    w_c = 2 * math.pi * speed_rpm / 60.0 * bearing.fault_orders()["ftf"]
+    return ball_mass_kg(bearing) * 0.5 * bearing.pitch_diameter_m * w_c * w_c
+
+
+def unbalance_force_n(grade_mm_s: float, mass_kg: float, speed_rpm: float) -> float:
+    """Rotating unbalance force m e omega^2 of balance grade G (ISO 21940-11: e omega = G mm/s), N."""
+    return mass_kg * grade_mm_s * 1e-3 * (2 * math.pi * speed_rpm / 60.0)
+
+
+def cage_inertia_kg_m2(bearing: Bearing) -> float:
+    """Inertia of the cage and ball set about the bearing axis, referred to the cage speed: the
+    balls' orbit (Z m_b r_p^2), their spin (Z 2/5 m_b r_b^2 (omega_ball/omega_cage)^2, with
+    omega_ball/omega_cage = (d_m/D)(1 + gamma)) and a pressed-steel cage of half the balls' mass
+    on the pitch circle."""
+    mb = ball_mass_kg(bearing)
+    z = bearing.n_balls
+    rp = 0.5 * bearing.pitch_diameter_m
+    rb = 0.5 * bearing.ball_diameter_m
+    gamma = (
+        bearing.ball_diameter_m * math.cos(math.radians(bearing.contact_angle_deg)) / bearing.pitch_diameter_m
+    )
+    spin = bearing.pitch_diameter_m / bearing.ball_diameter_m * (1 + gamma)
+    return 1.5 * z * mb * rp**2 + z * 0.4 * mb * rb**2 * spin**2
+
+
+def cage_drag_torque_nm(bearing: Bearing, op: Operating, opts: ModelOptions, radial_n: float) -> float:
+    """The torque that holds the cage and ball set back, N m: Palmgren's friction moments
+    (Harris & Kotzalas) M1 = f1 P d_m, f1 = 0.0007 (P/C0)^0.5 (rolling friction of the loaded
+    contacts, both variants) plus, with grease, the viscous M0 = 1e-7 f0 (nu n)^(2/3) d_m^3
+    (N mm, nu in mm^2/s, n in rpm, d_m in mm; 160e-7 f0 d_m^3 below nu n = 2000)."""
+    dm_mm = bearing.pitch_diameter_m * 1e3
+    c0 = ISO76_F0 * bearing.n_balls * (bearing.ball_diameter_m * 1e3) ** 2
+    p = max(radial_n, 0.0) + 0.0
+    m1 = 0.0007 * math.sqrt(p / c0) * p * dm_mm
+    m0 = 0.0
+    if opts.lubrication == "grease":
+        nu = opts.lubricant.base_viscosity_pa_s / 870.0 * 1e6  # mm^2/s (base-oil density 870 kg/m^3)
+        vn = nu * op.speed_rpm
+        m0 = PALMGREN_F0_GREASE * dm_mm**3 * (1e-7 * vn ** (2.0 / 3.0) if vn >= 2000 else 160e-7)
+    return (m0 + m1) * 1e-3
+
+
+def traction_params(opts: ModelOptions) -> tuple[float, float]:
+    """(mu_lim, s_c) of the traction curve of this lubrication, or the ModelOptions overrides."""
+    mu, sc = TRACTION[opts.lubrication]
+    return (
+        opts.traction_limit if opts.traction_limit is not None else mu,
+        opts.traction_slip_scale if opts.traction_slip_scale is not None else sc,
+    )
+
+
+def steady_cage_slip(mu_lim: float, s_c: float, drag_nm: float, load_sum_n: float, pitch_m: float) -> float:
+    """Slide-to-roll ratio at which the traction of the loaded balls balances the drag:
+    mu(s) sum(Q) r_p = M, s = -s_c ln(1 - M / (mu_lim sum(Q) r_p)); 1 (gross skid) when the
+    traction cannot carry the drag."""
+    cap = mu_lim * load_sum_n * pitch_m
+    if drag_nm <= 0:
+        return 0.0
+    if cap <= drag_nm:
+        return 1.0
+    return -s_c * math.log(1.0 - drag_nm / cap)
+
+
+def _antialias_refined(acc: np.ndarray, fine: np.ndarray, refined: np.ndarray, n_sub: int) -> np.ndarray:
+    """The coarse-step sensor values of the refined steps, anti-aliased from their fine substeps.
+
+    A coarse sample is the mean acceleration over its step (a boxcar), which folds whatever the
+    impacts put above the coarse Nyquist frequency back into the band. Around every run of refined
+    steps the fine-rate signal (fine substeps where refined, each coarse value held elsewhere) is
+    low-passed below the coarse Nyquist frequency (windowed-sinc FIR, linear phase, unit DC gain)
+    and averaged back over each coarse step; coarse steps away from the runs keep their value."""
+    from scipy.signal import firwin
+
+    taps = firwin(8 * n_sub + 1, 0.7 / n_sub)  # cutoff 0.7 x the coarse Nyquist, at the fine rate
+    half = 4 * n_sub
+    pad = 5  # coarse steps each side of a run (the FIR spans 4)
+    out = acc.copy()
+    idx = np.flatnonzero(refined)
+    starts = idx[np.r_[True, np.diff(idx) > 2 * pad]]
+    ends = idx[np.r_[np.diff(idx) > 2 * pad, True]] + 1
+    n = acc.size
+    for a, b in zip(starts, ends, strict=True):
+        lo, hi = max(0, a - 2 * pad), min(n, b + 2 * pad)
+        seg = np.repeat(acc[lo:hi], n_sub)
+        sel = np.flatnonzero(refined[lo:hi])
+        cols = (sel[:, None] * n_sub + np.arange(n_sub)).ravel()
+        seg[cols] = fine[((sel + lo)[:, None] * n_sub + np.arange(n_sub)).ravel()]
+        y = np.convolve(np.r_[np.full(half, seg[0]), seg, np.full(half, seg[-1])], taps, "valid")
+        yc = y.reshape(-1, n_sub).mean(axis=1)
+        ka, kb = max(lo, a - pad), min(hi, b + pad)
+        out[ka:kb] = yc[ka - lo : kb - lo]
+    return out
+
+
+def _run_v2(
+    b, op, opts, rig, dlist, qs, lin, step, defs, n_steps, dt, rec_every, omega, cage_ratio, spin_ratio,
+    total_radial, y_s0, lin_minv, q0, sens_w, slip, slip_dt, bs, r0, a0, kappa, film, cehl,
+    eta_over_omega, gate, phase, fs_hz,
+):  # fmt: skip
+    """Assemble the v2 kernel's extra arguments and run it; returns its outputs and a dict of
+    what it used (for the metadata)."""
+    n_sub = step["n_sub"]
+    dt_f = dt / n_sub
+    phi = np.array([_transition(w, z, dt) for w, z in zip(lin["w"], lin["zeta"], strict=True)])
+    phi_f = np.array([_transition(w, z, dt_f) for w, z in zip(lin["w"], lin["zeta"], strict=True)])
+    xh, xf = 0.5 * lin["w"] * dt, 0.5 * lin["w"] * dt_f
+    if np.any(xh >= 1.2):
+        raise FrbdError(
+            "a ring mode is too stiff for the time step; lower max_mode_hz or give a smaller dt_s"
+        )
+    corr, corr_f = np.tan(xh) / xh, np.tan(xf) / xf
+    # refinement windows: the defect's half length plus two coarse steps of relative motion
+    typ, arc, half = defs[0], defs[8], defs[3]
+    w_rel = {OUTER: omega * cage_ratio, INNER: omega * abs(1.0 - cage_ratio), BALL: omega * abs(spin_ratio)}
+    refcos = np.array(
+        [
+            math.cos(min(1.1 * half[k] / arc[k] + 2.5 * dt * w_rel[int(typ[k])], 0.5 * math.pi))
+            for k in range(len(typ))
+        ]
+    )
+    m_unb = opts.unbalance_mass_kg if opts.unbalance_mass_kg is not None else total_radial / G
+    f_unb = unbalance_force_n(opts.unbalance_grade_mm_s, m_unb, op.speed_rpm)
+    k_sup = rig.shaft_support_stiffness_n_m
+    c_sup = 2 * 0.05 * math.sqrt(k_sup * rig.shaft_mass_kg)
+    mu_lim, s_c = traction_params(opts)
+    pitch = 0.5 * b.pitch_diameter_m
+    drag = cage_drag_torque_nm(b, op, opts, total_radial) if opts.cage == "traction" else 0.0
+    load_sum = float(np.sum(np.maximum(qs.ball_load_n, 0.0)))
+    s0 = steady_cage_slip(mu_lim, s_c, drag, load_sum, pitch) if opts.cage == "traction" else 0.0
+    w0 = omega * cage_ratio * (1.0 - s0) if op.ramp_s <= 0 else 0.0
+    beta = np.arange(b.n_balls) * 2.0 * math.pi / b.n_balls
+    acc, rec_force, rec_cage, rec_shaft, n_ref, fine_acc, refined = _INTEGRATOR_V2(
+        n_steps, dt, n_sub, rec_every, rig.shaft_mass_kg, 0.0, -total_radial, 0.0, y_s0,
+        phi, corr, phi_f, corr_f, lin_minv, q0, sens_w,
+        omega, op.ramp_s, cage_ratio, spin_ratio, -0.5 * math.pi, np.cos(beta), np.sin(beta), slip, slip_dt,
+        bs.k_total, r0, a0, qs.axial_displacement_m, kappa, film, cehl, eta_over_omega,
+        lin["n_outer"], lin["n_inner"], lin["i_outer"], lin["i_inner"],
+        *defs, gate, phase, refcos,
+        f_unb, 0.0, opts.runout_um * 1e-6, 0.0, k_sup, c_sup,
+        1 if opts.cage == "traction" else 0, cage_inertia_kg_m2(b), mu_lim, s_c, drag, pitch, w0,
+        lin["w"] ** 2, (STABILITY_OMEGA_DT / dt) ** 2, REFINE_CONTACT,
+        int(math.ceil(REFINE_HOLD_S / dt)),
+    )  # fmt: skip
+    if n_sub > 1 and n_ref:
+        acc = _antialias_refined(acc, fine_acc, refined.astype(bool), n_sub)
+    info = {
+        "fine_substeps": n_sub,
+        "refined_step_fraction": n_ref / max(n_steps, 1),
+        "unbalance_force_n": f_unb,
+        "unbalance_mass_kg": m_unb,
+        "cage_drag_torque_nm": drag,
+        "cage_steady_slip": s0,
+        "traction_limit": mu_lim if opts.cage == "traction" else None,
+        "centrifugal_force_n": centrifugal_force_n(b, op.speed_rpm),  # not in the model (docs)
+    }
+    return acc, rec_force, rec_cage, rec_shaft, info
 
 
 def simulate(
@@ -672,49 +953,56 @@ def simulate(
     y_s0 = y_h0 - qs.radial_displacement_m
     fy_shaft = -total_radial
     rec_every = m if outputs else n_steps
-
-    acc, rec_force, rec_cage, rec_shaft = _INTEGRATOR(
-        n_steps,
-        dt,
-        rec_every,
-        rig.shaft_mass_kg,
-        0.0,
-        fy_shaft,
-        0.0,
-        y_s0,
-        lin_phi,
-        lin_minv,
-        lin_corr,
-        q0,
-        sens_w,
-        omega,
-        op.ramp_s,
-        cage_ratio,
-        spin_ratio,
-        -0.5 * math.pi,
-        np.cos(beta),
-        np.sin(beta),
-        slip,
-        slip_dt,
-        bs.k_total,
-        r0,
-        a0,
-        qs.axial_displacement_m,
-        kappa,
-        film,
-        cehl,
-        eta_over_omega,
-        lin["n_outer"],
-        lin["n_inner"],
-        lin["i_outer"],
-        lin["i_inner"],
-        *defs,
-        gate,
-        phase,
-    )
+    v2_info = {}
+    if opts.uses_v2 or rig.shaft_support_stiffness_n_m > 0:
+        acc, rec_force, rec_cage, rec_shaft, v2_info = _run_v2(
+            b, op, opts, rig, dlist, qs, lin, step, defs, n_steps, dt, rec_every, omega, cage_ratio,
+            spin_ratio, total_radial, y_s0, lin_minv, q0, sens_w, slip, slip_dt, bs, r0, a0, kappa,
+            film, cehl, eta_over_omega, gate, phase, fs_hz,
+        )  # fmt: skip
+    else:
+        acc, rec_force, rec_cage, rec_shaft = _INTEGRATOR(
+            n_steps,
+            dt,
+            rec_every,
+            rig.shaft_mass_kg,
+            0.0,
+            fy_shaft,
+            0.0,
+            y_s0,
+            lin_phi,
+            lin_minv,
+            lin_corr,
+            q0,
+            sens_w,
+            omega,
+            op.ramp_s,
+            cage_ratio,
+            spin_ratio,
+            -0.5 * math.pi,
+            np.cos(beta),
+            np.sin(beta),
+            slip,
+            slip_dt,
+            bs.k_total,
+            r0,
+            a0,
+            qs.axial_displacement_m,
+            kappa,
+            film,
+            cehl,
+            eta_over_omega,
+            lin["n_outer"],
+            lin["n_inner"],
+            lin["i_outer"],
+            lin["i_inner"],
+            *defs,
+            gate,
+            phase,
+        )
     if not np.all(np.isfinite(acc)):
         raise FrbdError("the integration diverged (non-finite acceleration); reduce dt_s or check parameters")
-    sig = _apply_transfer(acc, _transfer_sos(sensor, f_int))
+    sig = _apply_transfer(acc, _transfer_sos(sensor, f_int, compensate=bool(v2_info) and opts.multirate))
     sig = scipy.signal.resample_poly(sig, 1, m) if m > 1 else sig
     i0 = int(round(opts.settle_s * fs_hz))
     n_out = int(round(duration_s * fs_hz))
@@ -758,6 +1046,8 @@ def simulate(
         "ftf_hz": freqs.ftf_hz,
         "static_ball_load_max_n": float(np.max(qs.ball_load_n)),
     }
+    if v2_info:
+        meta["physics_v2"] = v2_info
     extra = {}
     if outputs:
         j0 = i0

@@ -1,0 +1,561 @@
+"""Numba kernel of the simulator's v2 options (``ModelOptions.v2()``): multirate stepping, shaft
+unbalance and inner-ring runout, a traction-driven cage. The contact law, the
+film tables, the defects and the linear degrees of freedom are those of :mod:`._kernels`
+(``integrate``), which stays the default and is untouched; its slow twin for these options is
+``tests/reference_model_v2.py``.
+
+Multirate stepping. The record is a grid of coarse steps dt (the output rate times the
+oversampling of the step rule without its defect-edge limit). A coarse step is integrated as
+``n_sub`` fine steps of dt / n_sub, each a full kick-drift-kick with its own exact linear
+transition (``lin_phi_f``, ``lin_corr_f``), when a ball is on or within 2.5 coarse steps of a
+defect (outer, inner or ball: ``def_refcos``, the cosine of that window's half angle), for
+``refine_hold`` coarse steps after that (the impact rings down), while the contacts stiffen the
+ring modes beyond ``stab_w2`` (``mode_w2`` + tangent contact stiffness / modal mass) and, with
+``refine_contact``, when a ball's contact opens or closes (its approach changes sign between the
+last and the next coarse boundary, predicted linearly); every other coarse step is one step.
+The sensor reads the mean acceleration over each coarse step, (v_end - v_start) / dt, so the
+fine steps inside it average exactly as a uniform fine grid would; their own values are returned
+too (``fine_acc``) for the anti-aliased output. At a switch between the two step sizes the
+linear DOFs are rescaled by the ratio of their impulse corrections (tan(x)/x, x = omega dt / 2),
+which maps the quasi-static state of one step size onto that of the other with the contacts
+seeing the same positions; without it every switch would kick the stiff DOFs at the defect rate.
+
+Shaft excitation. A rotating force of amplitude ``unb_n`` (N, scaled by (omega(t)/omega)^2 on a
+ramp) at the shaft angle plus ``unb_phase``, and an inner-raceway runout: the raceway centre sits
+``runout_m`` from the shaft axis at the shaft angle plus ``runout_phase``, turning with it. The
+shaft may be tied to its static position by the rest of the rotor (``k_support``, ``c_support``;
+0: the free shaft mass of the default model).
+
+Cage. ``cage_dyn`` 0: the kinematic cage (cage angle = cage0 + cage_ratio x shaft angle, as the
+default model). 1: the cage and ball set is a body of inertia ``cage_inertia`` (kg m^2) on the
+pitch radius ``pitch_m``, driven by the traction of the loaded balls, mu(s) x sum of the contact
+loads, with the slide-to-roll ratio s = 1 - omega_cage / (cage_ratio omega) and the traction curve
+mu(s) = trac_mu (1 - exp(-|s| / trac_sc)) sign(s), against the drag torque ``drag_nm``; the cage
+speed is advanced implicitly (linearised traction), so it is stable at any step. The per-ball
+random slip of the default model is kept on top (pocket play).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from frbd_data.physics._kernels import BALL, INNER, OUTER, shaft_angle, shaft_speed, spall_drop, table_index
+
+
+@njit(cache=True, error_model="numpy")
+def _traction(s, mu_lim, s_c):
+    """Traction coefficient mu(s) and its slope d mu / d s (s: slide-to-roll ratio)."""
+    a = abs(s) / s_c
+    e = math.exp(-a)
+    mu = mu_lim * (1.0 - e)
+    return (mu if s >= 0.0 else -mu), mu_lim / s_c * e
+
+
+@njit(cache=True, error_model="numpy")
+def integrate_v2(
+    n_steps,
+    dt_s,
+    n_sub,
+    rec_every,
+    m_shaft,
+    fx_shaft,
+    fy_shaft,
+    x0,
+    y0,
+    lin_phi,
+    lin_corr,
+    lin_phi_f,
+    lin_corr_f,
+    lin_minv,
+    q0,
+    sens_w,
+    omega_rad_s,
+    ramp_s,
+    cage_ratio,
+    spin_ratio,
+    cage0_rad,
+    beta_cos,
+    beta_sin,
+    slip,
+    slip_dt_s,
+    k_total,
+    r0_m,
+    a0_m,
+    axial_m,
+    kappa_tab,
+    film_tab,
+    cehl_tab,
+    eta_over_omega,
+    n_outer,
+    n_inner,
+    i_outer,
+    i_inner,
+    def_type,
+    def_cos,
+    def_sin,
+    def_half,
+    def_depth,
+    def_edge,
+    def_ball,
+    def_wincos,
+    def_arc_radius,
+    def_rx_outer,
+    def_rx_inner,
+    def_gate,
+    def_phase,
+    def_refcos,
+    unb_n,
+    unb_phase,
+    runout_m,
+    runout_phase,
+    k_support,
+    c_support,
+    cage_dyn,
+    cage_inertia,
+    trac_mu,
+    trac_sc,
+    drag_nm,
+    pitch_m,
+    cage_w0,
+    mode_w2,
+    stab_w2,
+    refine_contact,
+    refine_hold,
+):
+    """Integrate n_steps coarse steps of dt_s (module docstring). Returns the raw sensor
+    acceleration (one value per coarse step), and every ``rec_every`` coarse steps the ball loads
+    (N), the cage speed (rad/s) and the shaft displacement (m), the number of refined steps, the
+    sensor at the fine rate inside the refined steps (flat, n_sub per coarse step; undefined
+    elsewhere) and the mask of refined coarse steps."""
+    n_lin = lin_phi.shape[0]
+    nb = beta_cos.shape[0]
+    n_def = def_type.shape[0]
+    q = q0.copy()
+    qc = lin_corr * q0
+    v = np.zeros(n_lin)
+    gen = np.zeros(n_lin)
+    v_start = np.zeros(n_lin)
+    v_sub = np.zeros(n_lin)
+    vp = np.zeros(n_lin)
+    cos_b = np.zeros(nb)
+    sin_b = np.zeros(nb)
+    u_b = np.zeros(nb)
+    rate = np.zeros(nb)
+    ball_force = np.zeros(nb)
+    # contact approach of each ball at this and at the last coarse boundary (contact opening/closing)
+    far = -1.0
+    delta_b = np.full(nb, far)
+    delta_prev = np.full(nb, far)
+    n_max = max(n_outer, n_inner, 1)
+    cn = np.zeros(n_max + 1)
+    sn = np.zeros(n_max + 1)
+    n_rec = n_steps // rec_every
+    acc = np.empty(n_steps)
+    # the sensor at the fine rate inside refined coarse steps (for the anti-aliased output)
+    fine_acc = np.empty(n_steps * n_sub)
+    refined = np.zeros(n_steps, np.uint8)
+    rec_force = np.empty((n_rec, nb))
+    rec_cage = np.empty(n_rec)
+    rec_shaft = np.empty((n_rec, 2))
+    has_inner = False
+    has_ball = False
+    for d in range(n_def):
+        if def_type[d] == INNER:
+            has_inner = True
+        elif def_type[d] == BALL:
+            has_ball = True
+    need_shaft = has_inner or unb_n != 0.0 or runout_m != 0.0
+    film_max = 0.0
+    for i in range(film_tab.shape[0]):
+        film_max = max(film_max, film_tab[i])
+    nk = slip.shape[0]
+    n_tab = film_tab.shape[0]
+    inv_slip_dt = 1.0 / slip_dt_s
+    inv_dt = 1.0 / dt_s
+    inv_ms = 1.0 / m_shaft
+    cu, su = math.cos(unb_phase), math.sin(unb_phase)
+    cr, sr = math.cos(runout_phase), math.sin(runout_phase)
+    const_speed = ramp_s <= 0.0
+    # rotations over a coarse (index 0) and a fine (index 1) step at constant speed
+    rot = np.zeros((2, 6))
+    for k in range(2):
+        dtk = dt_s if k == 0 else dt_s / n_sub
+        rot[k, 0] = math.cos(omega_rad_s * cage_ratio * dtk)
+        rot[k, 1] = math.sin(omega_rad_s * cage_ratio * dtk)
+        rot[k, 2] = math.cos(omega_rad_s * dtk)
+        rot[k, 3] = math.sin(omega_rad_s * dtk)
+        rot[k, 4] = math.cos(omega_rad_s * spin_ratio * dtk)
+        rot[k, 5] = math.sin(omega_rad_s * spin_ratio * dtk)
+    psi_c = cage0_rad
+    cc, sc, ct, st, cphi, sphi = math.cos(psi_c), math.sin(psi_c), 1.0, 0.0, 1.0, 0.0
+    theta = 0.0
+    w_c = cage_w0
+    xs = x0
+    ys = y0
+    vxs = 0.0
+    vys = 0.0
+    vpx = 0.0
+    vpy = 0.0
+    fx = 0.0
+    fy = 0.0
+    q_sum = 0.0
+    mean_rate = 0.0
+    ir = 0
+    n_refined = 0
+    hold_left = 0
+    t = 0.0
+    dtk = dt_s
+    h = 0.5 * dt_s
+    kind = 0
+    step = 0
+    sub = 0
+    nsub_cur = 1
+    # the loop visits t = 0 (forces only), then every (sub)step; a coarse step ends when sub == nsub_cur
+    while True:
+        if step > 0 or sub > 0:
+            # ---- half kick, exact linear drift ----------------------------------------
+            ux = fx + fx_shaft
+            uy = fy + fy_shaft
+            if need_shaft:
+                sc2 = shaft_speed(t, omega_rad_s, ramp_s) / omega_rad_s
+                amp = unb_n * sc2 * sc2
+                ux += amp * (ct * cu - st * su)
+                uy += amp * (st * cu + ct * su)
+            if k_support != 0.0:
+                ux -= k_support * (xs - x0) + c_support * vpx
+                uy -= k_support * (ys - y0) + c_support * vpy
+            vxs += h * ux * inv_ms
+            vys += h * uy * inv_ms
+            xs += dtk * vxs
+            ys += dtk * vys
+            for i in range(n_lin):
+                qi = q[i]
+                vi = v[i] + h * gen[i] * lin_minv[i]
+                if kind == 0:
+                    q[i] = lin_phi[i, 0] * qi + lin_phi[i, 1] * vi
+                    v[i] = lin_phi[i, 2] * qi + lin_phi[i, 3] * vi
+                    qc[i] = lin_corr[i] * q[i]
+                else:
+                    q[i] = lin_phi_f[i, 0] * qi + lin_phi_f[i, 1] * vi
+                    v[i] = lin_phi_f[i, 2] * qi + lin_phi_f[i, 3] * vi
+                    qc[i] = lin_corr_f[i] * q[i]
+                vp[i] = v[i] + h * gen[i] * lin_minv[i]
+            vpx = vxs + h * ux * inv_ms
+            vpy = vys + h * uy * inv_ms
+            t_new = t + dtk
+            if sub == nsub_cur:
+                t_new = (step + 1) * dt_s  # exact at coarse boundaries
+            # ---- angles at t_new (rotation recurrences, exact trig every 256 coarse steps) ----
+            exact = (not const_speed) or (step + 1) % 256 == 0
+            if exact:
+                theta = shaft_angle(t_new, omega_rad_s, ramp_s)
+                if need_shaft:
+                    ct = math.cos(theta)
+                    st = math.sin(theta)
+                if has_ball:
+                    cphi = math.cos(spin_ratio * theta)
+                    sphi = math.sin(spin_ratio * theta)
+            else:
+                if need_shaft:
+                    tmp = ct * rot[kind, 2] - st * rot[kind, 3]
+                    st = st * rot[kind, 2] + ct * rot[kind, 3]
+                    ct = tmp
+                if has_ball:
+                    tmp = cphi * rot[kind, 4] - sphi * rot[kind, 5]
+                    sphi = sphi * rot[kind, 4] + cphi * rot[kind, 5]
+                    cphi = tmp
+            if cage_dyn == 0:
+                if exact:
+                    psi_c = cage0_rad + cage_ratio * theta
+                    cc = math.cos(psi_c)
+                    sc = math.sin(psi_c)
+                else:
+                    tmp = cc * rot[kind, 0] - sc * rot[kind, 1]
+                    sc = sc * rot[kind, 0] + cc * rot[kind, 1]
+                    cc = tmp
+            else:
+                dpsi = w_c * dtk
+                psi_c += dpsi
+                if exact:
+                    cc = math.cos(psi_c)
+                    sc = math.sin(psi_c)
+                else:
+                    d2 = dpsi * dpsi
+                    r0c = 1.0 - 0.5 * d2 + d2 * d2 / 24.0
+                    r1c = dpsi * (1.0 - d2 / 6.0 + d2 * d2 / 120.0)
+                    tmp = cc * r0c - sc * r1c
+                    sc = sc * r0c + cc * r1c
+                    cc = tmp
+            t = t_new
+        # ---- contact forces at t ------------------------------------------------------
+        for i in range(n_lin):
+            gen[i] = 0.0
+        wbound = 0.0
+        for n in range(2, n_outer + 1):
+            io = i_outer + 2 * (n - 2)
+            wbound += abs(qc[io]) + abs(qc[io + 1])
+        for n in range(2, n_inner + 1):
+            ii = i_inner + 2 * (n - 2)
+            wbound += abs(qc[ii]) + abs(qc[ii + 1])
+        fk = t * inv_slip_dt
+        k0 = int(fk)
+        if k0 >= nk - 1:
+            k0 = nk - 2
+        wk = fk - k0
+        ex = 0.0
+        ey = 0.0
+        evx = 0.0
+        evy = 0.0
+        if runout_m != 0.0:
+            cre = ct * cr - st * sr
+            sre = st * cr + ct * sr
+            wsh = shaft_speed(t, omega_rad_s, ramp_s)
+            ex = runout_m * cre
+            ey = runout_m * sre
+            evx = -runout_m * wsh * sre
+            evy = runout_m * wsh * cre
+        dxs = xs + ex - qc[0]
+        dys = ys + ey - qc[1]
+        dvx = vpx + evx - vp[0]
+        dvy = vpy + evy - vp[1]
+        fx = 0.0
+        fy = 0.0
+        mean_rate = 0.0
+        q_sum = 0.0
+        k_dyn = 0.0
+        for j in range(nb):
+            s0 = slip[k0, j]
+            s1 = slip[k0 + 1, j]
+            eps = s0 + (s1 - s0) * wk
+            rate[j] = s1 - s0
+            cb = cc * beta_cos[j] - sc * beta_sin[j]
+            sb = sc * beta_cos[j] + cc * beta_sin[j]
+            e2 = eps * eps
+            ce = 1.0 - 0.5 * e2 + e2 * e2 / 24.0
+            se = eps * (1.0 - e2 / 6.0 + e2 * e2 / 120.0)
+            cja = cb * ce - sb * se
+            sja = sb * ce + cb * se
+            cos_b[j] = cja
+            sin_b[j] = sja
+            u_b[j] = dxs * cja + dys * sja
+            ball_force[j] = 0.0
+        for j in range(nb):
+            mean_rate += rate[j]
+        for j in range(nb):
+            cj = cos_b[j]
+            sj = sin_b[j]
+            u = u_b[j]
+            rb = r0_m + u + wbound + film_max
+            delta_b[j] = far
+            if rb <= 0.0 or rb * rb + axial_m * axial_m <= a0_m * a0_m:
+                continue
+            du = dvx * cj + dvy * sj
+            cn[1] = cj
+            sn[1] = sj
+            for n in range(2, n_max + 1):
+                cn[n] = cn[n - 1] * cj - sn[n - 1] * sj
+                sn[n] = sn[n - 1] * cj + cn[n - 1] * sj
+            for n in range(2, n_outer + 1):
+                io = i_outer + 2 * (n - 2)
+                u -= qc[io] * cn[n] + qc[io + 1] * sn[n]
+                du -= vp[io] * cn[n] + vp[io + 1] * sn[n]
+            for n in range(2, n_inner + 1):
+                ii = i_inner + 2 * (n - 2)
+                u += qc[ii] * cn[n] + qc[ii + 1] * sn[n]
+                du += vp[ii] * cn[n] + vp[ii + 1] * sn[n]
+            drop = 0.0
+            for d in range(n_def):
+                typ = def_type[d]
+                if typ == OUTER:
+                    cd = def_cos[d]
+                    sd = def_sin[d]
+                    if cj * cd + sj * sd > def_wincos[d]:
+                        x = def_arc_radius[d] * math.asin(max(-1.0, min(1.0, sj * cd - cj * sd)))
+                        drop += spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_outer[d])
+                elif typ == INNER:
+                    cd = def_cos[d] * ct - def_sin[d] * st
+                    sd = def_sin[d] * ct + def_cos[d] * st
+                    if cj * cd + sj * sd > def_wincos[d]:
+                        x = def_arc_radius[d] * math.asin(max(-1.0, min(1.0, sj * cd - cj * sd)))
+                        drop += spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_inner[d])
+                elif def_ball[d] == j:
+                    g0 = def_gate[k0, d]
+                    gate = g0 + (def_gate[k0 + 1, d] - g0) * wk
+                    cd = def_cos[d] * cphi - def_sin[d] * sphi
+                    sd = def_sin[d] * cphi + def_cos[d] * sphi
+                    p0 = def_phase[k0, d]
+                    dp = p0 + (def_phase[k0 + 1, d] - p0) * wk
+                    if dp != 0.0:
+                        cp = math.cos(dp)
+                        sp = math.sin(dp)
+                        tmp = cd * cp - sd * sp
+                        sd = sd * cp + cd * sp
+                        cd = tmp
+                    if cd > def_wincos[d]:
+                        x = def_arc_radius[d] * math.asin(max(-1.0, min(1.0, sd)))
+                        drop += gate * spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_outer[d])
+                    elif -cd > def_wincos[d]:
+                        x = def_arc_radius[d] * math.asin(max(-1.0, min(1.0, -sd)))
+                        drop += gate * spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_inner[d])
+            it, wt = table_index(n_tab, -sj)
+            r = r0_m + u - drop + film_tab[it] + (film_tab[it + 1] - film_tab[it]) * wt
+            if axial_m == 0.0:
+                a = r
+                ratio = 1.0
+            else:
+                a = math.sqrt(r * r + axial_m * axial_m)
+                ratio = r / a
+            delta = a - a0_m
+            delta_b[j] = delta
+            if delta <= 0.0:
+                continue
+            sq = math.sqrt(delta)
+            kap = k_total * (kappa_tab[it] + (kappa_tab[it + 1] - kappa_tab[it]) * wt)
+            damp = eta_over_omega * 1.5 * kap * sq + cehl_tab[it] + (cehl_tab[it + 1] - cehl_tab[it]) * wt
+            f = kap * delta * sq + damp * du * ratio
+            if f <= 0.0:
+                continue
+            ball_force[j] = f
+            q_sum += f
+            k_dyn += 1.5 * kap * sq
+            fr = f * ratio
+            fx -= fr * cj
+            fy -= fr * sj
+            gen[0] += fr * cj
+            gen[1] += fr * sj
+            for n in range(2, n_outer + 1):
+                io = i_outer + 2 * (n - 2)
+                gen[io] += fr * cn[n]
+                gen[io + 1] += fr * sn[n]
+            for n in range(2, n_inner + 1):
+                ii = i_inner + 2 * (n - 2)
+                gen[ii] -= fr * cn[n]
+                gen[ii + 1] -= fr * sn[n]
+        # ---- the cage: traction of the loaded balls against the drag (implicit in omega) ----
+        w_kin = cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
+        if cage_dyn != 0 and (step > 0 or sub > 0):
+            if w_kin > 0.0:
+                s_rr = 1.0 - w_c / w_kin
+                mu, dmu = _traction(s_rr, trac_mu, trac_sc)
+                torque = pitch_m * q_sum * mu - drag_nm
+                dtdw = pitch_m * q_sum * dmu / w_kin  # -d torque / d omega_cage
+                w_c += dtk * torque / (cage_inertia + dtk * dtdw)
+            else:
+                w_c = 0.0
+        cage_now = (w_c if cage_dyn != 0 else w_kin) + mean_rate * inv_slip_dt / nb
+        # ---- second half kick; end of a coarse step: record --------------------------------
+        if step > 0 or sub > 0:
+            ux = fx + fx_shaft
+            uy = fy + fy_shaft
+            if need_shaft:
+                sc2 = shaft_speed(t, omega_rad_s, ramp_s) / omega_rad_s
+                amp = unb_n * sc2 * sc2
+                ux += amp * (ct * cu - st * su)
+                uy += amp * (st * cu + ct * su)
+            if k_support != 0.0:
+                ux -= k_support * (xs - x0) + c_support * vpx
+                uy -= k_support * (ys - y0) + c_support * vpy
+            vxs += h * ux * inv_ms
+            vys += h * uy * inv_ms
+            for i in range(n_lin):
+                v[i] += h * gen[i] * lin_minv[i]
+            if nsub_cur > 1:
+                a_sub = 0.0
+                for i in range(n_lin):
+                    a_sub += sens_w[i] * (v[i] - v_sub[i])
+                    v_sub[i] = v[i]
+                fine_acc[step * n_sub + sub - 1] = a_sub / dtk
+            if sub < nsub_cur:
+                sub += 1
+                continue
+            a_sens = 0.0
+            for i in range(n_lin):
+                a_sens += sens_w[i] * (v[i] - v_start[i]) * inv_dt
+            acc[step] = a_sens
+            if nsub_cur > 1:
+                refined[step] = 1
+            step += 1
+            if step % rec_every == 0 and ir < n_rec:
+                for j in range(nb):
+                    rec_force[ir, j] = ball_force[j]
+                rec_cage[ir] = cage_now
+                rec_shaft[ir, 0] = xs
+                rec_shaft[ir, 1] = ys
+                ir += 1
+            if step >= n_steps:
+                break
+        # ---- the next coarse step: refine it when a ball is on or near a defect ---------
+        for i in range(n_lin):
+            v_start[i] = v[i]
+            v_sub[i] = v[i]
+        refine = False
+        for d in range(n_def):
+            typ = def_type[d]
+            if typ == OUTER or typ == INNER:
+                cd = def_cos[d]
+                sd = def_sin[d]
+                if typ == INNER:
+                    cd = def_cos[d] * ct - def_sin[d] * st
+                    sd = def_sin[d] * ct + def_cos[d] * st
+                for j in range(nb):
+                    if cos_b[j] * cd + sin_b[j] * sd > def_refcos[d]:
+                        refine = True
+                        break
+            else:
+                cd = def_cos[d] * cphi - def_sin[d] * sphi
+                sd = def_sin[d] * cphi + def_cos[d] * sphi
+                dp = def_phase[k0, d] + (def_phase[k0 + 1, d] - def_phase[k0, d]) * wk
+                if dp != 0.0:
+                    cd = cd * math.cos(dp) - sd * math.sin(dp)
+                if abs(cd) > def_refcos[d]:
+                    refine = True
+            if refine:
+                break
+        if refine:
+            hold_left = refine_hold
+        elif hold_left > 0:
+            # keep the fine step while the impact rings down
+            hold_left -= 1
+            refine = True
+        if refine_contact and not refine:
+            # a contact opening or closing within the next coarse step (linear prediction)
+            for j in range(nb):
+                d0 = delta_b[j]
+                if d0 == far or delta_prev[j] == far:
+                    continue
+                d1 = d0 + 1.5 * (d0 - delta_prev[j])
+                if (d0 > 0.0) != (d1 > 0.0) or (d0 > 0.0) != (delta_prev[j] > 0.0):
+                    refine = True
+                    break
+        for j in range(nb):
+            delta_prev[j] = delta_b[j]
+        if not refine:
+            # the contacts stiffen the ring modes: refine while the stiffest one is too fast for dt
+            for i in range(2, n_lin):
+                if mode_w2[i] + k_dyn * lin_minv[i] > stab_w2:
+                    refine = True
+                    break
+        kind_prev = kind
+        if refine:
+            n_refined += 1
+            nsub_cur = n_sub
+            kind = 1 if n_sub > 1 else 0
+        else:
+            nsub_cur = 1
+            kind = 0
+        if kind != kind_prev:
+            # each step size has its own quasi-static bias x/tan(x) of the linear DOFs (corrected
+            # in what the contacts see): map the state onto the new step's one, so that the
+            # contacts see the same positions and nothing rings at the switch
+            for i in range(n_lin):
+                if kind == 1:
+                    q[i] *= lin_corr[i] / lin_corr_f[i]
+                else:
+                    q[i] *= lin_corr_f[i] / lin_corr[i]
+        dtk = dt_s / nsub_cur
+        h = 0.5 * dtk
+        sub = 1
+    return acc, rec_force, rec_cage, rec_shaft, n_refined, fine_acc, refined

@@ -1,0 +1,184 @@
+"""A slow, obviously-correct reference of the v2 kernel (``frbd_data.physics._kernels_v2``): the
+equations of motion of ``tests/reference_model.py`` plus the shaft unbalance, the inner-ring
+runout, the shaft support and the traction-driven cage, as a plain first-order ODE integrated by
+scipy's solve_ivp at tight tolerance, with no multirate stepping (the step arguments only say where
+to sample).
+
+It takes exactly the arguments of ``integrate_v2`` (so ``simulate`` can call it in place of the
+kernel) and returns the same outputs. Angles use exact trigonometry, the defect
+profile comes from ``frbd_data.physics.defects.spall_drop_m`` and the tables from ``numpy.interp``;
+there is no splitting, no impulse correction and no velocity prediction.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from frbd_data.physics._kernels import BALL, INNER, OUTER
+from frbd_data.physics.defects import spall_drop_m
+
+
+def reference_integrate_v2(
+    n_steps, dt_s, n_sub, rec_every,
+    m_shaft, fx_shaft, fy_shaft, x0, y0,
+    lin_phi, lin_corr, lin_phi_f, lin_corr_f, lin_minv, q0, sens_w,
+    omega_rad_s, ramp_s, cage_ratio, spin_ratio, cage0_rad,
+    beta_cos, beta_sin, slip, slip_dt_s,
+    k_total, r0_m, a0_m, axial_m, kappa_tab, film_tab, cehl_tab, eta_over_omega,
+    n_outer, n_inner, i_outer, i_inner,
+    def_type, def_cos, def_sin, def_half, def_depth, def_edge, def_ball, def_wincos,
+    def_arc_radius, def_rx_outer, def_rx_inner, def_gate, def_phase, def_refcos,
+    unb_n, unb_phase, runout_m, runout_phase, k_support, c_support,
+    cage_dyn, cage_inertia, trac_mu, trac_sc, drag_nm, pitch_m, cage_w0,
+    mode_w2, stab_w2, refine_contact, refine_hold,
+):  # fmt: skip
+    n_lin = lin_minv.shape[0]
+    nb = beta_cos.shape[0]
+    # recover omega, zeta of each linear DOF from its exact transition matrix over dt
+    lin_k = np.zeros(n_lin)
+    lin_c = np.zeros(n_lin)
+    for i in range(n_lin):
+        phi = lin_phi[i].reshape(2, 2)
+        ev = np.linalg.eigvals(phi).astype(complex)
+        lam = np.log(ev[0]) / dt_s
+        w = abs(lam)
+        z = -lam.real / w
+        m = 1.0 / lin_minv[i]
+        lin_k[i] = m * w * w
+        lin_c[i] = 2.0 * z * m * w
+    tab_x = np.linspace(-1.0, 1.0, film_tab.shape[0])
+    beta = np.arctan2(beta_sin, beta_cos)
+    knot_t = np.arange(slip.shape[0]) * slip_dt_s
+    d_ang = np.arctan2(def_sin, def_cos)
+
+    def theta_of(t):
+        if ramp_s <= 0 or t >= ramp_s:
+            return omega_rad_s * (t - 0.5 * ramp_s) if ramp_s > 0 else omega_rad_s * t
+        return 0.5 * omega_rad_s * t * t / ramp_s
+
+    def speed_of(t):
+        return omega_rad_s if ramp_s <= 0 or t >= ramp_s else omega_rad_s * t / ramp_s
+
+    def wrap(a):
+        return (a + math.pi) % (2 * math.pi) - math.pi
+
+    def forces(t, y):
+        xs, ys, vxs, vys = y[0], y[1], y[2], y[3]
+        q = y[4 : 4 + n_lin]
+        v = y[4 + n_lin : 4 + 2 * n_lin]
+        psi_cage = y[-2]
+        theta = theta_of(t)
+        wsh = speed_of(t)
+        # runout: the raceway centre e from the shaft axis at the shaft angle + phase
+        xs_r = xs + runout_m * math.cos(theta + runout_phase)
+        ys_r = ys + runout_m * math.sin(theta + runout_phase)
+        vxs_r = vxs - runout_m * wsh * math.sin(theta + runout_phase)
+        vys_r = vys + runout_m * wsh * math.cos(theta + runout_phase)
+        gen = np.zeros(n_lin)
+        fx = fy = 0.0
+        loads = np.zeros(nb)
+        for j in range(nb):
+            eps = np.interp(t, knot_t, slip[:, j])
+            psi = (psi_cage if cage_dyn else cage0_rad + cage_ratio * theta) + beta[j] + eps
+            c, s = math.cos(psi), math.sin(psi)
+            u = (xs_r - q[0]) * c + (ys_r - q[1]) * s
+            du = (vxs_r - v[0]) * c + (vys_r - v[1]) * s
+            for n in range(2, n_outer + 1):
+                io = i_outer + 2 * (n - 2)
+                u -= q[io] * math.cos(n * psi) + q[io + 1] * math.sin(n * psi)
+                du -= v[io] * math.cos(n * psi) + v[io + 1] * math.sin(n * psi)
+            for n in range(2, n_inner + 1):
+                ii = i_inner + 2 * (n - 2)
+                u += q[ii] * math.cos(n * psi) + q[ii + 1] * math.sin(n * psi)
+                du += v[ii] * math.cos(n * psi) + v[ii + 1] * math.sin(n * psi)
+            drop = 0.0
+            for d in range(def_type.shape[0]):
+                if def_type[d] == OUTER:
+                    x = def_arc_radius[d] * wrap(psi - d_ang[d])
+                    drop += spall_drop_m(x, 2 * def_half[d], def_depth[d], def_edge[d], def_rx_outer[d])
+                elif def_type[d] == INNER:
+                    x = def_arc_radius[d] * wrap(psi - d_ang[d] - theta)
+                    drop += spall_drop_m(x, 2 * def_half[d], def_depth[d], def_edge[d], def_rx_inner[d])
+                elif def_type[d] == BALL and def_ball[d] == j:
+                    phi = d_ang[d] + spin_ratio * theta + np.interp(t, knot_t, def_phase[:, d])
+                    gate = np.interp(t, knot_t, def_gate[:, d])
+                    drop += gate * spall_drop_m(
+                        def_arc_radius[d] * wrap(phi),
+                        2 * def_half[d],
+                        def_depth[d],
+                        def_edge[d],
+                        def_rx_outer[d],
+                    )
+                    drop += gate * spall_drop_m(
+                        def_arc_radius[d] * wrap(phi - math.pi),
+                        2 * def_half[d], def_depth[d], def_edge[d], def_rx_inner[d],
+                    )  # fmt: skip
+            xl = -s
+            r = r0_m + u - drop + np.interp(xl, tab_x, film_tab)
+            a = math.hypot(r, axial_m)
+            ratio = r / a
+            delta = a - a0_m
+            if delta <= 0:
+                continue
+            kap = k_total * np.interp(xl, tab_x, kappa_tab)
+            damp = eta_over_omega * 1.5 * kap * math.sqrt(delta) + np.interp(xl, tab_x, cehl_tab)
+            f = kap * delta**1.5 + damp * du * ratio
+            if f <= 0:
+                continue
+            loads[j] = f
+            fr = f * ratio
+            fx -= fr * c
+            fy -= fr * s
+            gen[0] += fr * c
+            gen[1] += fr * s
+            for n in range(2, n_outer + 1):
+                io = i_outer + 2 * (n - 2)
+                gen[io] += fr * math.cos(n * psi)
+                gen[io + 1] += fr * math.sin(n * psi)
+            for n in range(2, n_inner + 1):
+                ii = i_inner + 2 * (n - 2)
+                gen[ii] -= fr * math.cos(n * psi)
+                gen[ii + 1] -= fr * math.sin(n * psi)
+        acc_lin = (gen - lin_k * q - lin_c * v) * lin_minv
+        amp = unb_n * (wsh / omega_rad_s) ** 2
+        fx += amp * math.cos(theta + unb_phase) - k_support * (xs - x0) - c_support * vxs
+        fy += amp * math.sin(theta + unb_phase) - k_support * (ys - y0) - c_support * vys
+        # the cage: J dw/dt = r_p mu(s) sum(Q) - M, s = 1 - w / w_kin, mu = mu_lim (1 - e^(-|s|/s_c)) sgn s
+        w_c = y[-1]
+        dw = 0.0
+        if cage_dyn:
+            w_kin = cage_ratio * wsh
+            srr = 1.0 - w_c / w_kin
+            mu = math.copysign(trac_mu * (1.0 - math.exp(-abs(srr) / trac_sc)), srr)
+            dw = (pitch_m * mu * loads.sum() - drag_nm) / cage_inertia
+        return fx, fy, acc_lin, loads, dw
+
+    def rhs(t, y):
+        fx, fy, acc_lin, _, dw = forces(t, y)
+        return np.concatenate(
+            [y[2:4], [(fx + fx_shaft) / m_shaft, (fy + fy_shaft) / m_shaft], y[4 + n_lin : 4 + 2 * n_lin],
+             acc_lin, [y[-1] if cage_dyn else 0.0, dw]]
+        )  # fmt: skip
+
+    y0v = np.concatenate([[x0, y0, 0.0, 0.0], q0, np.zeros(n_lin), [cage0_rad, cage_w0]])
+    t_end = n_steps * dt_s
+    t_eval = np.arange(0, n_steps + 1) * dt_s
+    sol = solve_ivp(rhs, (0.0, t_end), y0v, method="DOP853", t_eval=t_eval, rtol=1e-9, atol=1e-14,
+                    max_step=0.5 * dt_s * rec_every)  # fmt: skip
+    n_rec = n_steps // rec_every
+    rec_force = np.zeros((n_rec, nb))
+    rec_cage = np.zeros(n_rec)
+    rec_shaft = np.zeros((n_rec, 2))
+    # the sensor reads the mean acceleration over each step, (v(t_k) - v(t_k-1)) / dt, as the kernel
+    vel = sol.y[4 + n_lin : 4 + 2 * n_lin, :]
+    acc = (sens_w @ np.diff(vel, axis=1)) / dt_s
+    for k in range(1, n_steps + 1):
+        if k % rec_every == 0 and k // rec_every <= n_rec:
+            _, _, _, loads, _ = forces(t_eval[k], sol.y[:, k])
+            rec_force[k // rec_every - 1] = loads
+            rec_shaft[k // rec_every - 1] = sol.y[0:2, k]
+            rec_cage[k // rec_every - 1] = sol.y[-1, k] if cage_dyn else cage_ratio * speed_of(t_eval[k])
+    return acc, rec_force, rec_cage, rec_shaft, 0, np.zeros(n_steps * n_sub), np.zeros(n_steps, np.uint8)

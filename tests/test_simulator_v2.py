@@ -1,0 +1,203 @@
+"""Simulator v2 options (issue 13): multirate stepping, shaft unbalance and runout, the
+traction-driven cage; hand calculations, the slow solve_ivp twin (tests/reference_model_v2.py),
+the step-halving convergence over random cases, and the default model left untouched."""
+
+import math
+
+import numpy as np
+import pytest
+from _ses import floor_near, peak_near, ses
+
+import frbd_data.physics.simulator as sim
+from frbd_data import FrbdError, catalogue
+from frbd_data.physics.defects import Spall
+from frbd_data.physics.simulator import ModelOptions, Operating, Rig, Sensor, model_for, simulate
+
+B = catalogue("6203-2RS")
+B5 = catalogue("6205-2RS")
+F = B.frequencies(1797)
+OUTER = Spall("outer", 0.3, 0.4, 0.15)
+QUIET = Sensor(noise_std_m_s2=0.0)
+
+
+def rms(x):
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+# ---- hand calculations ---------------------------------------------------------------------
+def test_ball_mass_and_centrifugal_force_by_hand():
+    # 6203: D 6.746 mm, steel 7850 kg/m^3: 0.006746^3 = 3.0700e-7 m^3, x pi/6 x 7850 = 1.2618 g
+    # (model notes: about 1.26 g)
+    assert sim.ball_mass_kg(B) == pytest.approx(1.2618e-3, rel=1e-3)
+    # 6205 at 1797 rpm: m_b = 7850 pi 0.00794^3 / 6 = 2.0575 g; omega_c = 188.18 x 0.39830 = 74.95 rad/s;
+    # F = m_b (d_m / 2) omega_c^2 = 2.0575e-3 x 0.01952 x 74.95^2 = 0.2256 N
+    assert sim.ball_mass_kg(B5) == pytest.approx(2.0575e-3, rel=1e-3)
+    assert sim.centrifugal_force_n(B5, 1797) == pytest.approx(0.2256, rel=2e-3)
+
+
+def test_unbalance_force_of_balance_grade_by_hand():
+    # ISO 21940-11: e omega = G; G 6.3 mm/s, 1 kg at 1797 rpm: 1 x 6.3e-3 x 188.18 = 1.1855 N
+    assert sim.unbalance_force_n(6.3, 1.0, 1797) == pytest.approx(1.1855, rel=1e-4)
+    # doubling the speed doubles the force (e omega fixed by the grade, F = m (e omega) omega)
+    assert sim.unbalance_force_n(6.3, 1.0, 3594) == pytest.approx(2 * 1.1855, rel=1e-4)
+    r = simulate(B, Operating(), None, ModelOptions.v2(), 0.05, 12_000, sensor=QUIET)
+    info = r.metadata["physics_v2"]
+    # default unbalanced mass: the rotor whose weight the bearing carries, (50 N + 9.81 N) / g
+    assert info["unbalance_mass_kg"] == pytest.approx((50 + 9.80665) / 9.80665, rel=1e-6)
+    assert info["unbalance_force_n"] == pytest.approx(info["unbalance_mass_kg"] * 1.1855, rel=1e-4)
+
+
+def test_steady_cage_slip_formula_and_trends():
+    # mu(s) sum(Q) r = M  ->  s = -s_c ln(1 - M / (mu_lim sum(Q) r)); by hand for M = cap / 2: s_c ln 2
+    assert sim.steady_cage_slip(0.04, 0.02, 0.5 * 0.04 * 100 * 0.01, 100, 0.01) == pytest.approx(
+        0.02 * math.log(2)
+    )
+    assert sim.steady_cage_slip(0.04, 0.02, 1.0, 1.0, 0.01) == 1.0  # traction cannot carry the drag: skid
+    g = ModelOptions.v2(lubrication="grease")
+    d = ModelOptions.v2(lubrication="dry")
+    op = Operating()
+    slips = {}
+    for name, opts in (("grease", g), ("dry", d)):
+        mu, sc = sim.traction_params(opts)
+        drag = sim.cage_drag_torque_nm(B, op, opts, 60.0)
+        slips[name] = sim.steady_cage_slip(mu, sc, drag, 100.0, 0.01425)
+    # grease: viscous drag and a lower, softer traction curve -> more slip than dry; both small
+    assert slips["grease"] > 5 * slips["dry"] > 0
+    assert slips["grease"] < 0.01
+    # Palmgren's viscous moment by hand: nu = 0.009 / 870 = 10.34 mm^2/s, nu n = 18590 >= 2000,
+    # M0 = 1e-7 x 1.0 x 18590^(2/3) x 28.5^3 = 1e-7 x 702.0 x 23149 = 1.625 N mm
+    m0 = sim.cage_drag_torque_nm(B, op, g, 0.0)
+    assert m0 == pytest.approx(1.625e-3, rel=2e-3)
+
+
+# ---- default model untouched ---------------------------------------------------------------
+def test_default_model_runs_the_v1_kernel(monkeypatch):
+    assert not ModelOptions().uses_v2
+    assert ModelOptions.v2().uses_v2 and model_for("v2") == ModelOptions.v2()
+    assert model_for("v1", "rigid", "dry") == ModelOptions("rigid", "dry")
+
+    def boom(*a, **k):
+        raise AssertionError("the default model must not run the v2 kernel")
+
+    monkeypatch.setattr(sim, "_INTEGRATOR_V2", boom)
+    r = simulate(B, Operating(), OUTER, None, 0.05, 12_000)
+    assert "physics_v2" not in r.metadata and r.metadata["oversampling"] == 8
+
+
+def test_bad_v2_options_raise_clear_errors():
+    with pytest.raises(FrbdError, match="cage must be"):
+        ModelOptions(cage="floating")
+    with pytest.raises(FrbdError, match="unbalance_grade_mm_s"):
+        ModelOptions(unbalance_grade_mm_s=-1)
+    with pytest.raises(FrbdError, match="physics must be"):
+        model_for("v3")
+    with pytest.raises(FrbdError, match="multirate"):
+        ModelOptions(multirate="yes")
+
+
+# ---- the slow reference ---------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "races, model, rig, tol",
+    [
+        ("rigid", dict(multirate=True, unbalance_grade_mm_s=40.0, cage="traction"), Rig(), 0.01),
+        ("flexible", dict(multirate=True, unbalance_grade_mm_s=40.0, cage="traction"), Rig(), 0.03),
+        ("rigid", dict(multirate=True, runout_um=2.0), Rig(shaft_support_stiffness_n_m=2e7), 0.01),
+    ],
+)
+def test_v2_kernel_matches_slow_reference_ode(monkeypatch, races, model, rig, tol):
+    """The same equations: the kernel's difference from the solve_ivp twin is second order in the
+    step (a quarter at half the step) and small at half the default step."""
+    from reference_model_v2 import reference_integrate_v2
+
+    kw = dict(
+        bearing=B, operating=Operating(slip=0.0), defects=Spall("outer", 0.3, 0.4, 0.15, angle_deg=15),
+        duration_s=0.012, fs_hz=12_000, seed=0, outputs=True, sensor=QUIET, rig=rig,
+    )  # fmt: skip
+    errors = []
+    for m in (6, 12):
+        opts = ModelOptions(races, settle_s=0.0, max_mode_order=2, dt_s=1 / (m * 12_000), **model)
+        fast = simulate(model=opts, **kw)
+        assert fast.metadata["physics_v2"]["refined_step_fraction"] > 0  # the window was refined
+        monkeypatch.setattr(sim, "_INTEGRATOR_V2", reference_integrate_v2)
+        slow = simulate(model=opts, **kw)
+        monkeypatch.setattr(sim, "_INTEGRATOR_V2", sim.integrate_v2)
+        err = {}
+        for name in ("ball_load_n", "shaft_displacement_m", "acceleration", "cage_speed_rad_s"):
+            x, y = getattr(fast, name), getattr(slow, name)
+            err[name] = np.max(np.abs(x - y)) / np.max(np.abs(y))
+        errors.append(err)
+    for name in ("ball_load_n", "shaft_displacement_m", "acceleration"):
+        assert errors[1][name] < tol, name
+        assert errors[1][name] < 0.4 * errors[0][name] + 1e-4, name
+    assert errors[1]["cage_speed_rad_s"] < 1e-4
+
+
+# ---- multirate: convergence and the window --------------------------------------------------
+def test_multirate_halving_the_step_changes_rms_and_line_by_under_2_percent():
+    """Random cases (a few, small): bearing, speed, load, defect size and place, variant."""
+    rng = np.random.default_rng(13)
+    for _ in range(3):
+        bearing = ("6203-2RS", "6205-2RS")[rng.integers(2)]
+        loc = ("outer", "inner")[rng.integers(2)]
+        length = float(rng.uniform(0.18, 0.6))  # longer spalls chatter (docs/physics.md)
+        d = Spall(loc, 0.3, length, float(rng.uniform(0.05, min(0.25, length / 2))))
+        op = Operating(speed_rpm=float(rng.uniform(1300, 2600)), load_n=float(rng.uniform(20, 200)))
+        races, lub = ("rigid", "flexible")[rng.integers(2)], ("dry", "grease")[rng.integers(2)]
+        c = sim.convergence_check(bearing, op, d, ModelOptions.v2(races, lub), 1.0, 12_000, seed=2)
+        case = (bearing, loc, round(length, 3), round(op.speed_rpm), round(op.load_n), races, lub)
+        assert c["rms_change"] < 0.02, case
+        assert c["envelope_line_change"] < 0.02, case
+
+
+def test_multirate_costs_fewer_steps_than_the_uniform_rule():
+    d = Spall("outer", 0.28, 0.1778, 0.07)  # CWRU-like 0.007 in, r 0.07 mm: the uniform rule needs 21x
+    v1 = simulate(B5, Operating(), d, ModelOptions(), 0.1, 12_000, sensor=QUIET)
+    mr = simulate(B5, Operating(), d, ModelOptions(multirate=True), 0.1, 12_000, sensor=QUIET)
+    info = mr.metadata["physics_v2"]
+    steps_mr = mr.metadata["oversampling"] * (1 + info["refined_step_fraction"] * (info["fine_substeps"] - 1))
+    assert v1.metadata["oversampling"] >= 20
+    assert steps_mr < 0.5 * v1.metadata["oversampling"]
+    # the same signal within a few per cent (the step-size error of either)
+    assert rms(mr.acceleration) == pytest.approx(rms(v1.acceleration), rel=0.05)
+
+
+# ---- unbalance: the fr line of the outer-race envelope ---------------------------------------
+def test_unbalance_puts_the_shaft_line_into_the_outer_race_envelope():
+    lines = {}
+    for name, opts in (("v1", ModelOptions()), ("unbalance", ModelOptions(unbalance_grade_mm_s=6.3))):
+        x = simulate(B, Operating(), OUTER, opts, 2.0, 12_000, seed=4, sensor=QUIET).acceleration
+        f, s = ses(x, 12_000)
+        _, a = peak_near(f, s, F.fr_hz, 0.01)
+        lines[name] = a / floor_near(f, s, F.fr_hz, 8.0)
+    assert lines["unbalance"] > 4.0  # > 6 dB above the local floor
+    assert lines["unbalance"] > 3 * lines["v1"]
+
+
+def test_runout_needs_the_shaft_support_and_then_modulates_at_fr():
+    kw = dict(
+        bearing=B, operating=Operating(), defects=OUTER, duration_s=1.0, fs_hz=12_000, seed=1, sensor=QUIET
+    )
+    stiff = Rig(shaft_support_stiffness_n_m=5e7)
+    base = simulate(model=ModelOptions(multirate=True), rig=stiff, outputs=True, **kw)
+    run = simulate(model=ModelOptions(multirate=True, runout_um=3.0), rig=stiff, outputs=True, **kw)
+    # the held shaft: the ball loads now swing at the shaft rate
+    load = run.ball_load_n.sum(axis=1) - base.ball_load_n.sum(axis=1)
+    spec = np.abs(np.fft.rfft(load - load.mean()))
+    fk = np.fft.rfftfreq(load.size, 1 / 12_000)
+    k = np.argmax(spec[(fk > 5) & (fk < 500)]) + np.flatnonzero(fk > 5)[0]
+    assert fk[k] == pytest.approx(F.fr_hz, abs=1.5)
+
+
+# ---- cage traction ----------------------------------------------------------------------------
+def test_traction_cage_runs_at_the_predicted_slip_grease_slower_than_dry():
+    speeds = {}
+    for lub in ("dry", "grease"):
+        r = simulate(
+            B, Operating(slip=0.0), OUTER, ModelOptions.v2("flexible", lub), 0.5, 12_000, outputs=True
+        )
+        w = float(np.mean(r.cage_speed_rad_s))
+        kin = 2 * math.pi * F.ftf_hz
+        s_pred = r.metadata["physics_v2"]["cage_steady_slip"]
+        speeds[lub] = w
+        assert 1 - w / kin == pytest.approx(s_pred, abs=0.3 * s_pred + 2e-5), lub
+    assert speeds["grease"] < speeds["dry"] < 2 * math.pi * F.ftf_hz
