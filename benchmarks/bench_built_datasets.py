@@ -9,7 +9,9 @@ into ``--root`` (default a temporary folder, removed afterwards; the raw files a
 ``_raw`` cache), then diagnoses every signal with its own fault orders and scores it against the
 truth of the bearing its sensor measures (:mod:`frbd_data.recordings.built`). Prints the signals
 per scoring group, the accuracy and the confusion of each group, and the false alarms on healthy
-bearings; ``--json`` prints one object instead.
+bearings; then the machine-level diagnosis of every recording (its signals together, each at the
+bearing its sensor location names: ``frbd evaluate datasets`` with ``--channel auto``), with the
+machine-level accuracy and the false alarms on the healthy bearings. ``--json`` prints one object.
 """
 
 from __future__ import annotations
@@ -62,6 +64,23 @@ def evaluate_by_group(built) -> dict:
     }
 
 
+def machine_level(built) -> dict:
+    """``frbd evaluate datasets`` with ``--channel auto``: each recording a machine."""
+    from classify.evaluation.machines import evaluate_machines
+    from frbd_data.recordings.machine import machines_of_built
+
+    items = [m for m in machines_of_built(built.iter_signals()) if getattr(m, "ok", True)]
+    ev = evaluate_machines(items, resample_hz=12_000.0)
+    d = ev.to_dict()
+    return {
+        "n_machines": ev.n_recordings,
+        "machine_accuracy": ev.accuracy,
+        **{k: d[k] for k in ("false_alarms", "n_healthy_bearings", "bearing_accuracy")},
+        "groups": {g["group"]: {k: g[k] for k in ("correct", "n", "accuracy")} for g in d["groups"]},
+        "diagnosis_s": ev.wall_time_s,
+    }
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cwru", type=Path, default=DEFAULT_CWRU, help="folder of CWRU .mat files")
@@ -80,6 +99,7 @@ def main(argv=None) -> int:
         build_s = time.perf_counter() - t0
         built = open_built(out)
         result = {"n_files": n_files, "build_s": build_s, **evaluate_by_group(built)}
+        result["machine_level"] = machine_level(built)
     if args.json:
         print(json.dumps(result, indent=1))
         return 0
@@ -94,6 +114,12 @@ def main(argv=None) -> int:
         )
     for e in result["errors"]:
         print(f"  not diagnosable: {e['signal_id']}: {e['error']}")
+    ml = result["machine_level"]
+    print(
+        f"machine level: {ml['machine_accuracy']:.3f} of {ml['n_machines']} recordings (right bearing and "
+        "fault); "
+        f"false alarms {ml['false_alarms']}/{ml['n_healthy_bearings']} healthy bearings"
+    )
     return 0
 
 

@@ -688,3 +688,28 @@ def test_cwru_evaluate_build_agrees_with_the_files(cwru_built, cwru_picks, cwru_
         assert code == 0, err
         assert by_file[f]["prediction"] == json.loads(out)["prediction"]
         assert by_file[f]["scoring_group"] == AT_FAULT
+
+
+def test_evaluate_a_build_as_machines(synthetic):
+    """--channel auto: each recording is a machine of its signals: tb at the 6205 test bearing, sb at
+    the 6203 support bearing, base a witness; the verdict names the faulty bearing."""
+    root, _ = synthetic
+    code, out, err = run(["evaluate", "datasets", "syn_rig", "--root", root, "--json"])
+    assert code == 1, err  # the varying-speed recording cannot be diagnosed: listed, the run goes on
+    d = json.loads(out)
+    per = {r["recording_id"].split("/")[-1]: r for r in d["per_recording"]}
+    assert set(per) == {"healthy", "outer", "inner_vs"} and d["level"] == "machine"
+    assert per["inner_vs"]["prediction"] is None and "speed_profile 'varying'" in per["inner_vs"]["error"]
+    outer = per["outer"]
+    assert (outer["truth"], outer["truth_bearing"]) == ("outer", "tb")
+    assert (outer["prediction"], outer["faulty_bearing"], outer["correct"]) == ("outer", "tb", True)
+    models = {b["channel"]: (b["bearing_model"], b["verdict"]) for b in outer["bearings"]}
+    assert models == {"tb": ("6205-2RS", "outer"), "sb": ("6203-2RS", "normal")}  # base: a witness
+    healthy = per["healthy"]
+    assert healthy["prediction"] == "normal" and healthy["faulty_bearing"] is None
+    assert d["false_alarms"] == 0 and d["n_healthy_bearings"] == 3
+    # one recording of the build: frbd diagnose uses all its signals
+    code, out, err = run(["diagnose", "syn_rig", "--root", root, "--signal", "outer", "--json"])
+    assert code == 0, err
+    m = json.loads(out)
+    assert (m["prediction"], m["faulty_bearing"]) == ("outer", "tb") and m["channels"] == ["tb", "sb", "base"]

@@ -232,3 +232,30 @@ def test_rules_constants_sit_on_a_plateau(cwru_dir):
     for kw in ({"sk_threshold": 0.8}, {"sk_threshold": 1.5}, {"threshold_db": 13.0}, {"threshold_db": 14.0}):
         de, fe = correct(**kw)
         assert abs(de - base[0]) <= 1 and abs(fe - base[1]) <= 1, (kw, (de, fe), base)
+
+
+def test_simulated_machine_blames_the_simulated_fault_and_not_the_healthy_bearing():
+    """Physics signals: a 6205 with an outer-race spall at the drive end, a healthy 6203 at the fan
+    end whose sensor also picks up a third of the drive end's vibration; and a healthy machine."""
+    from dataclasses import replace
+
+    from frbd_data.physics.defects import Spall
+    from frbd_data.physics.simulator import simulate
+
+    s = 3.0
+    de = simulate("6205-2RS", defects=Spall("outer", 0.3, 0.4, 0.15), duration_s=s, seed=1).to_recording(
+        "sim/de"
+    )
+    fe = simulate("6203-2RS", duration_s=s, seed=2).to_recording("sim/fe")
+    de_h = simulate("6205-2RS", duration_s=s, seed=3).to_recording("sim/de_h")
+    assert de.speed_rpm == fe.speed_rpm and de.fs_hz == fe.fs_hz
+
+    def machine(a, b, fault_type, fault_channel):
+        a, b = replace(a, channel="DE"), replace(b, channel="FE")
+        return Machine((a, b), (True, True), "sim", fault_type, fault_channel)
+
+    mixed = replace(fe, signal=fe.signal + de.signal / 3.0)
+    d = MachineDiagnoser().diagnose(machine(de, mixed, "outer", "DE"))
+    assert (d.prediction, d.faulty_bearing) == ("outer", "DE") and d.bearing("FE").verdict == "normal"
+    d = MachineDiagnoser().diagnose(machine(de_h, fe, "normal", None))
+    assert d.prediction == "normal" and not any(b.faulty for b in d.bearings)

@@ -117,6 +117,14 @@ def _print_machine(md, rd, wall_s: float) -> None:
         click.echo(f"time: {wall_s:.2f} s")
 
 
+def _rules(methods: tuple[str, ...]):
+    """The rules with one signal-processing method (a single channel takes the first of a list)."""
+    from classify.models.machine import METHODS
+    from classify.models.rules import EnvelopeRuleClassifier
+
+    return EnvelopeRuleClassifier(**METHODS[methods[0]])
+
+
 def _built_keys(rec) -> dict:
     """The labels of a bearing-datasets signal (empty for a file)."""
     keys = ("signal_id", "scoring_group", "machine_fault_type", "machine_fault_location", "sensor_at_fault")
@@ -178,6 +186,13 @@ def _print_truth(rec, prediction: str) -> None:
 )
 @click.option("--fs", "fs_hz", type=float, default=None, help="Sampling rate in Hz of a generic file.")
 @click.option("--window-s", type=float, default=1.0, show_default=True, help="Analysis window in s.")
+@click.option(
+    "--method",
+    default="cpw",
+    show_default=True,
+    help="Signal processing (Smith & Randall 2015): cpw (cepstrum pre-whitening), raw, drs (discrete/random "
+    "separation); a list such as cpw,drs tries the next one only when nothing is found (machines).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.option(
     "--plot",
@@ -197,6 +212,7 @@ def diagnose(
     speed_rpm,
     fs_hz,
     window_s,
+    method,
     as_json,
     plot,
     overwrite,
@@ -222,6 +238,9 @@ def diagnose(
     t0 = time.perf_counter()
     if plot is not None:
         check_output_path(plot, overwrite, "plot")
+    from classify.models.machine import parse_methods
+
+    methods = parse_methods(method)
     m = None
     if str(channel).strip().lower() == "auto":
         m = load_machine(
@@ -235,7 +254,7 @@ def diagnose(
                 file, dataset, channel, bearing, speed_rpm, fs_hz, signal=signal_id, where=where, root=root
             )
         )
-        rd = diagnose_recording(rec, window_s=window_s)
+        rd = diagnose_recording(rec, window_s=window_s, classifier=_rules(methods))
         if plot is not None:
             from classify.plotting import plot_ses
 
@@ -254,7 +273,7 @@ def diagnose(
         return
     from classify.models.machine import MachineDiagnoser
 
-    md = MachineDiagnoser(window_s=window_s).diagnose(m)
+    md = MachineDiagnoser(window_s=window_s, methods=methods).diagnose(m)
     # the details shown (and plotted) are those of the deciding sensor with its bearing's orders
     sensor, bch = (md.faulty_bearing, md.faulty_bearing)
     if md.faulty_bearing is not None:
@@ -265,7 +284,13 @@ def diagnose(
     from dataclasses import replace
 
     rec = replace(m.sensor(sensor), bearing=m.sensor(bch).bearing)
-    rd = diagnose_recording(rec, window_s=window_s)
+    ev = [e for e in md.sensor_evidence if e.sensor == sensor and e.bearing_channel == bch][-1]
+    if plot is not None:  # the plot needs the analysis' spectra: run the rules on that pair again
+        rd = diagnose_recording(rec, window_s=window_s, classifier=_rules((ev.method,)))
+    else:
+        from classify.evaluation.evaluate import RecordingDiagnosis
+
+        rd = RecordingDiagnosis(rec, ev.diagnosis, None, float(window_s))
     if plot is not None:
         from classify.plotting import plot_ses
 

@@ -74,6 +74,13 @@ EXIT_OK, EXIT_SOME_FAILED, EXIT_USAGE = 0, 1, 2
     show_default=True,
     help="auto (mixed rates -> the most common one), none, or a rate in Hz.",
 )
+@click.option(
+    "--method",
+    default="cpw",
+    show_default=True,
+    help="Rules' signal processing (Smith & Randall 2015): cpw, raw or drs; a list such as cpw,drs tries "
+    "the next one only when nothing is found on a machine.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.option(
     "--report",
@@ -96,6 +103,7 @@ def evaluate(
     where,
     window_s,
     resample,
+    method,
     as_json,
     report,
     overwrite,
@@ -151,7 +159,12 @@ def evaluate(
         for opt, v in (("--root", datasets_root), ("--where", where)):
             if v:
                 raise FrbdError(f"{opt} applies to 'frbd evaluate datasets' only")
+    from classify.models.machine import METHODS, parse_methods
+
+    methods = parse_methods(method)
     clf = _resolve_classifier(classifier)
+    if not isinstance(clf, str) and methods != ("cpw",):
+        raise FrbdError("--method applies to the rules, not to a trained --classifier")
     if window_s is None:
         trained = getattr(clf, "training_", None) or {}
         window_s = float(trained.get("window_s", 1.0)) if not isinstance(clf, str) else 1.0
@@ -173,13 +186,17 @@ def evaluate(
     t0 = time.perf_counter()
     if str(channel).strip().lower() == "auto" and ds in MACHINE_DATASETS:
         _evaluate_machines(ds, root, datasets_root, where, clf, window_s, resample_hz, progress, fail_fast,
-                           as_json, report, overwrite, t0)  # fmt: skip
+                           as_json, report, overwrite, t0, methods)  # fmt: skip
         return
     try:
         if ds == "datasets":
             recs, resample_hz = _built_signals(root, datasets_root, where, channel, resample_hz)
         else:
             recs = _load_dataset(ds, root, channel, progress, errors="raise" if fail_fast else "keep")
+        if clf == "rules" and methods != ("cpw",):
+            from classify.models.rules import EnvelopeRuleClassifier
+
+            clf = EnvelopeRuleClassifier(**METHODS[methods[0]])  # one channel: the first method
         ev = evaluate_recordings(
             recs,
             classifier=clf,
@@ -449,7 +466,7 @@ def _md(text) -> str:
 
 
 def _evaluate_machines(ds, root, datasets_root, where, clf, window_s, resample_hz, progress, fail_fast,
-                       as_json, report, overwrite, t0) -> None:  # fmt: skip
+                       as_json, report, overwrite, t0, methods=("cpw",)) -> None:  # fmt: skip
     """``--channel auto``: every recording a machine; prints or writes the machine-level scores."""
     from classify.evaluation.machines import evaluate_machines
 
@@ -460,6 +477,7 @@ def _evaluate_machines(ds, root, datasets_root, where, clf, window_s, resample_h
             classifier=None if isinstance(clf, str) else clf,
             window_s=window_s,
             resample_hz=rate,
+            methods=methods,
             progress=progress,
             fail_fast=fail_fast,
         )
@@ -522,14 +540,17 @@ def _machines(ds, root, datasets_root, where, progress, fail_fast, resample_hz):
         n = int(built.metadata["recording_id"].nunique()) if "recording_id" in built.metadata else len(built)
 
         def items():
+            from frbd_data.recordings.machine import _built_recording_id
+
             for item in machines_of_built(built.iter_signals()):
                 if getattr(item, "ok", True):
                     yield item
-                else:
+                else:  # a recording with a signal that cannot be diagnosed: one failed row
+                    rid = _built_recording_id(item)
                     yield LoadFailure(
                         item.file, f"{item.signal_id}: {item.error}", built.name,
-                        recording_id=item.recording_id,
-                        label=item.label, fault_type=item.machine_fault_type, extra=dict(item.extra),
+                        recording_id=f"{built.name}/{rid}", label=item.label,
+                        fault_type=item.machine_fault_type, extra=dict(item.extra),
                     )  # fmt: skip
 
         return _Counted(items(), n), rate

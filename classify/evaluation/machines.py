@@ -307,6 +307,7 @@ def evaluate_machines(
     resample_hz: float | None = None,
     progress: bool = False,
     fail_fast: bool = False,
+    methods: tuple[str, ...] = ("cpw",),
 ) -> MachineEvaluation:
     """Diagnose every machine and compare with its labels.
 
@@ -321,6 +322,8 @@ def evaluate_machines(
         Resample every sensor to this rate first (None: each at its own rate).
     progress, fail_fast : bool
         As :func:`~classify.evaluation.evaluate.evaluate_recordings`.
+    methods : tuple of str
+        The rules' signal-processing chains, see :class:`~classify.models.machine.MachineDiagnoser`.
 
     Raises
     ------
@@ -329,7 +332,7 @@ def evaluate_machines(
     """
     from tqdm import tqdm
 
-    diagnoser = MachineDiagnoser(classifier, window_s=window_s)
+    diagnoser = MachineDiagnoser(classifier, window_s=window_s, methods=methods)
     t0 = time.perf_counter()
     out, failures = [], []
     n = 0
@@ -372,6 +375,7 @@ def evaluate_machines(
         "classifier": "rules" if not hasattr(clf, "predict_proba") else str(clf.name),
         "window_s": float(window_s),
         "resample_hz": resample_hz,
+        "methods": list(methods),
     }
     if hasattr(clf, "get_params") and settings["classifier"] == "rules":
         settings.update(

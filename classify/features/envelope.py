@@ -40,6 +40,7 @@ Band selection, envelope and spectrum all happen in the frequency domain:
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -571,6 +572,27 @@ class FamilyEvidence:
         return int((~self.masked).sum())
 
 
+@functools.lru_cache(maxsize=256)
+def _fundamental_grid(f0: float, df_hz: float, k: int, slip: float) -> tuple[np.ndarray, np.ndarray]:
+    """The candidate fundamentals of a family search and the SES bins of their ``k`` harmonics.
+
+    Fundamentals every ``df/k`` over ``f0 (1 +/- slip)``: harmonic k moves by one bin per step, and
+    every peak is searched over +/-1 bin, so no fundamental in the slip range is missed; grid
+    points that give the same bins for all harmonics are one candidate (their mean fundamental is
+    reported). The same for every band and window of an analysis, so computed once (read-only).
+    """
+    hs = np.arange(1, k + 1, dtype=np.float64)
+    step = df_hz / k
+    grid_all = np.arange(f0 * (1 - slip), f0 * (1 + slip) + 0.5 * step, step)
+    kk_all = np.rint(np.outer(grid_all, hs) / df_hz).astype(np.int64)
+    kk, inverse = np.unique(kk_all, axis=0, return_inverse=True)  # (g, k)
+    inverse = inverse.ravel()
+    grid = np.bincount(inverse, weights=grid_all) / np.bincount(inverse)
+    kk.flags.writeable = False
+    grid.flags.writeable = False
+    return kk, grid
+
+
 def _shaft_mask(nominal_hz: float, fr_hz: float, harmonics: np.ndarray, df_hz: float) -> np.ndarray:
     f = harmonics * nominal_hz
     n = np.rint(f / fr_hz)
@@ -637,15 +659,7 @@ def family_evidence(
                 f"the envelope spectrum reaches {(n_lags - 1) * df_hz:g} Hz, too low for {k} harmonics of "
                 f"{name} ({f0:g} Hz) with {slip:.0%} slip"
             )
-        # fundamentals every df/k: harmonic k moves by one bin per step, and every peak is searched
-        # over +/-1 bin, so no fundamental in the slip range is missed; grid points that give the
-        # same bins for all harmonics are one candidate (their mean fundamental is reported)
-        step = df_hz / k
-        grid_all = np.arange(f0 * (1 - slip), f0 * (1 + slip) + 0.5 * step, step)
-        kk_all = np.rint(np.outer(grid_all, hs) / df_hz).astype(np.int64)
-        kk, inverse = np.unique(kk_all, axis=0, return_inverse=True)  # (g, k)
-        inverse = inverse.ravel()
-        grid = np.bincount(inverse, weights=grid_all) / np.bincount(inverse)
+        kk, grid = _fundamental_grid(float(f0), float(df_hz), k, float(slip))
         masked = _shaft_mask(f0, fr, hs, df_hz)
         floor = local_floor(P, np.rint(hs * f0 / df_hz).astype(np.int64), half)  # (n, k)
         floor = np.maximum(floor, np.finfo(float).tiny)

@@ -46,7 +46,26 @@ from classify.models.rules import DECISION_FAMILIES, Diagnosis, EnvelopeRuleClas
 from frbd_data.errors import FrbdError
 from frbd_data.recordings.machine import Machine
 
-__all__ = ["BearingVerdict", "MachineDiagnosis", "MachineDiagnoser", "SensorEvidence"]
+__all__ = ["METHODS", "BearingVerdict", "MachineDiagnosis", "MachineDiagnoser", "SensorEvidence"]
+
+#: Signal-processing chains (Smith & Randall 2015) as settings of the rules.
+METHODS: dict[str, dict] = {
+    "cpw": {"prewhiten": True, "drs": False},
+    "raw": {"prewhiten": False, "drs": False},
+    "drs": {"prewhiten": False, "drs": True},
+}
+
+
+def parse_methods(value: str) -> tuple[str, ...]:
+    """``--method`` text ('cpw', 'drs', 'cpw,drs' ...) as a tuple of :data:`METHODS` keys."""
+    from frbd_data.errors import UnknownNameError
+
+    names = tuple(v.strip().lower() for v in str(value).split(",") if v.strip())
+    for n in names or ("",):
+        if n not in METHODS:
+            raise UnknownNameError("method", n, list(METHODS))
+    return names
+
 
 #: ``confidence`` values of a bearing verdict.
 EVIDENCE, BY_EXCLUSION, NONE = "evidence", "by_exclusion", "none"
@@ -59,6 +78,7 @@ class SensorEvidence:
     sensor: str
     bearing_channel: str
     diagnosis: Diagnosis
+    method: str = "cpw"
 
     @property
     def family(self) -> str | None:
@@ -76,6 +96,7 @@ class SensorEvidence:
         return {
             "sensor": self.sensor,
             "bearing_channel": self.bearing_channel,
+            "method": self.method,
             "prediction": self.diagnosis.prediction,
             "family": self.family,
             "significant_harmonics": self.strength[0],
@@ -185,28 +206,42 @@ class MachineDiagnoser:
         bearing's own sensor.
     window_s : float
         Analysis window in s (default 1).
+    methods : tuple of str
+        Signal-processing chains of Smith & Randall's benchmark (2015) tried in order (:data:`METHODS`):
+        'cpw' (cepstrum pre-whitening, the default), 'raw' (no pre-whitening), 'drs' (discrete/random
+        separation, then the band tree). A later method is used only when the ones before it confirm
+        no family on any sensor; impulsiveness (rule 4) is always judged by the first.
     """
 
-    def __init__(self, classifier=None, *, window_s: float = 1.0):
+    def __init__(self, classifier=None, *, window_s: float = 1.0, methods: tuple[str, ...] = ("cpw",)):
         self.classifier = EnvelopeRuleClassifier() if classifier is None else classifier
         self.window_s = float(window_s)
+        methods = tuple(methods)
+        unknown = [m for m in methods if m not in METHODS]
+        if unknown or not methods:
+            from frbd_data.errors import UnknownNameError
+
+            raise UnknownNameError("method", unknown[0] if unknown else "", list(METHODS))
+        self.methods = methods
 
     # ---- rules -------------------------------------------------------------------------------
-    def sensor_evidence(self, machine: Machine) -> list[SensorEvidence]:
-        """The rules' diagnosis of every sensor with every bearing's orders (sensors x bearings)."""
+    def sensor_evidence(self, machine: Machine, method: str | None = None) -> list[SensorEvidence]:
+        """The rules' diagnosis of every sensor with every bearing's orders (sensors x bearings),
+        with the signal processing of ``method`` (default: the first of ``methods``)."""
         from sklearn.base import clone
 
         from classify.features.windowing import windows_of
 
+        method = self.methods[0] if method is None else method
         out = []
         for s in machine.sensors:
             X = windows_of(s, self.window_s)
             for b in machine.bearing_sensors:
                 clf = clone(self.classifier).set_params(
-                    fs_hz=s.fs_hz, speed_rpm=s.speed_rpm, bearing=b.bearing
+                    fs_hz=s.fs_hz, speed_rpm=s.speed_rpm, bearing=b.bearing, **METHODS[method]
                 )
                 clf.fit(X)
-                out.append(SensorEvidence(s.channel, b.channel, clf.diagnose(X)))
+                out.append(SensorEvidence(s.channel, b.channel, clf.diagnose(X), method))
         return out
 
     def diagnose(self, machine: Machine) -> MachineDiagnosis:
@@ -222,12 +257,18 @@ class MachineDiagnoser:
         if not isinstance(self.classifier, EnvelopeRuleClassifier):
             return self._diagnose_model(machine)
         evidence = self.sensor_evidence(machine)
+        fam_evidence, used = evidence, list(evidence)
+        for method in self.methods[1:]:  # Smith & Randall's other chains, while nothing is found
+            if any(e.family is not None for e in fam_evidence):
+                break
+            fam_evidence = self.sensor_evidence(machine, method)
+            used += fam_evidence
         own = {b.channel: b for b in machine.bearing_sensors}
         at = {s.channel: a for s, a in zip(machine.sensors, machine.at_bearing, strict=True)}
         # rule 2: on each sensor, the confirmed family that best matches its bearing's geometry
         winners: dict[str, SensorEvidence] = {}
         for s in machine.channels:
-            cands = [e for e in evidence if e.sensor == s and e.family is not None]
+            cands = [e for e in fam_evidence if e.sensor == s and e.family is not None]
             if cands:
                 winners[s] = max(cands, key=lambda e: (e.strength, at[s] and e.bearing_channel == s))
         # rule 3: a bearing's verdict from the strongest sensor its family won on
@@ -244,9 +285,10 @@ class MachineDiagnoser:
                 best = max(won, key=lambda e: e.strength)
                 d = best.diagnosis
                 others = [w.sensor for w in won if w.sensor != best.sensor]
+                via = "" if best.method == self.methods[0] else f" (method {best.method})"
                 text = (
-                    f"{d.family.upper()} comb of {rec.bearing.name} on {best.sensor}: {d.evidence_summary()}"
-                    + (f"; also on {', '.join(others)}" if others else "")
+                    f"{d.family.upper()} comb of {rec.bearing.name} on {best.sensor}{via}: "
+                    f"{d.evidence_summary()}" + (f"; also on {', '.join(others)}" if others else "")
                 )
                 verdicts[c] = BearingVerdict(
                     c, rec.bearing.name, d.prediction, EVIDENCE, text, d.family, best.sensor, best.strength,
@@ -309,7 +351,7 @@ class MachineDiagnoser:
             reason = "no bearing shows a fault family or impulsiveness of its own -> normal"
         n_win = min(e.diagnosis.n_windows for e in evidence) if evidence else 0
         return MachineDiagnosis(
-            machine, prediction, fb, bearings, reason, self.window_s, "machine_rules", tuple(evidence), n_win
+            machine, prediction, fb, bearings, reason, self.window_s, "machine_rules", tuple(used), n_win
         )
 
     # ---- trained classifiers ----------------------------------------------------------------

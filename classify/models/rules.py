@@ -47,11 +47,13 @@ The rules, the same for every bearing, speed and sampling rate
    of the largest spectral kurtosis reaches ``sk_threshold``, else normal.
    ``aggregate='majority'`` takes the most common window label instead (a tie goes to the fault).
 
-Sensitivity on the CWRU 12 kHz drive-end records (60 fault records; see the tests): the
-per-recording results are the same for ``sk_threshold`` 0.8-1.5 (46/60, 36/40 inner+outer
-0.007-0.021 in) and lose one ball record for 2-5; ``threshold_db`` 12-14 give the same results,
+Sensitivity on the CWRU 12 kHz records, each on its own sensor: the per-recording results move by
+at most one record on the drive end (60 fault records; 46/60 and 36/40 inner+outer 0.007-0.021 in
+at the defaults) and on the fan end (25; 19/25) when ``sk_threshold`` moves over 0.8-1.5 or
+``threshold_db`` over 12-14 dB (``tests/test_machine.py::test_rules_constants_sit_on_a_plateau``);
 11 dB and 10 dB admit cross-family confusions (35/40 and 34/40). The constants were set from the
 statistics above, not fitted to a file; the normal record is 0.25 median / 0.77 largest window SK.
+Which bearing of a machine a comb belongs to: :mod:`classify.models.machine`.
 """
 
 from __future__ import annotations

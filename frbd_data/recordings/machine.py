@@ -249,23 +249,31 @@ def machines_of_built(signals: Iterable) -> Iterator:
     ``sensor_location`` names (with its own fault orders), the others witnesses. A recording whose
     only sensors sit at no bearing is one bearing: the one whose fault orders its signals carry.
 
-    Yields :class:`Machine` objects, and the failed signals' ``BuiltSignal`` (``ok`` False) as they
-    come, so that the caller can list them.
+    Yields a :class:`Machine` per recording, or, for a recording with a signal that cannot be
+    diagnosed, that signal's ``BuiltSignal`` (``ok`` False, with its reason), so that the caller
+    lists the recording as failed.
     """
     group: list = []
     current = None
     for s in signals:
-        if not s.ok:
-            yield s
-            continue
-        rid = s.recording_id
-        if current is not None and rid != current and group:
-            yield _built_machine(group)
+        rid = _built_recording_id(s)
+        if group and rid != current:
+            yield _built_group(group)
             group = []
         current = rid
         group.append(s)
     if group:
-        yield _built_machine(group)
+        yield _built_group(group)
+
+
+def _built_recording_id(s) -> str:
+    rid = s.row.get("recording_id") if isinstance(s.row, dict) else None
+    return str(rid) if rid is not None else s.signal_id.rsplit("/", 1)[0]
+
+
+def _built_group(group: list):
+    bad = [s for s in group if not s.ok]
+    return bad[0] if bad else _built_machine(group)
 
 
 def _built_machine(group: list) -> Machine:
@@ -280,11 +288,11 @@ def _built_machine(group: list) -> Machine:
         if a and r.extra.get("sensor_at_fault") and r.fault_type not in ("normal", *_UNSCORED):
             fault_channel = r.channel
             break
-    rid = group[0].recording_id
+    rid = _built_recording_id(group[0])
     return Machine(
         sensors=tuple(recs),
         at_bearing=tuple(at),
-        machine_id=rid,
+        machine_id=f"{group[0].dataset}/{rid}" if group[0].dataset else rid,
         fault_type=str(machine_type),
         fault_channel=fault_channel,
         source_file=recs[0].source_file,
