@@ -205,3 +205,21 @@ def test_evaluate_all_cwru(cwru_evaluation):
     }
     assert {r["file"]: (r["truth"], r["prediction"], r["faulty_bearing"]) for r in rows} == lib
     assert err == ""  # no progress bar when stderr is not a terminal
+
+
+def test_evaluate_refuses_a_pickle_classifier_unless_trusted(tmp_path):
+    import pickle
+
+    marker = tmp_path / "payload_ran"
+
+    class Payload:
+        def __reduce__(self):
+            return (os.mkdir, (str(marker),))
+
+    evil = tmp_path / "model.joblib"
+    evil.write_bytes(pickle.dumps({"frbd_model_format": 1, "x": Payload()}))
+    (tmp_path / "data").mkdir()
+    err = assert_one_line_error(
+        ["evaluate", "generic", tmp_path / "data", "--classifier", evil], "--trust-pickle"
+    )
+    assert not marker.exists() and "refused" in err

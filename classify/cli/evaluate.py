@@ -75,6 +75,12 @@ EXIT_OK, EXIT_SOME_FAILED, EXIT_USAGE = 0, 1, 2
     help="auto (mixed rates -> the most common one), none, or a rate in Hz.",
 )
 @click.option(
+    "--trust-pickle",
+    is_flag=True,
+    help="Load a --classifier pickle (joblib) file; unpickling runs any code the file holds, so only for "
+    "files you made. .skops and .safetensors files need no trust.",
+)
+@click.option(
     "--method",
     default="cpw",
     show_default=True,
@@ -103,6 +109,7 @@ def evaluate(
     where,
     window_s,
     resample,
+    trust_pickle,
     method,
     as_json,
     report,
@@ -162,7 +169,7 @@ def evaluate(
     from classify.models.machine import METHODS, parse_methods
 
     methods = parse_methods(method)
-    clf = _resolve_classifier(classifier)
+    clf = _resolve_classifier(classifier, trust_pickle=trust_pickle)
     if not isinstance(clf, str) and methods != ("cpw",):
         raise FrbdError("--method applies to the rules, not to a trained --classifier")
     if window_s is None:
@@ -229,8 +236,9 @@ def evaluate(
         sys.exit(EXIT_SOME_FAILED)
 
 
-def _resolve_classifier(value: str):
-    """'rules', or the model in file ``value``; other names give a one-line error."""
+def _resolve_classifier(value: str, *, trust_pickle: bool = False):
+    """'rules', or the model in file ``value`` (a pickle only with ``trust_pickle``); other names give
+    a one-line error."""
     from classify.models.classifiers import CLASSIFIER_NAMES, load_model
 
     name = str(value).strip()
@@ -238,7 +246,7 @@ def _resolve_classifier(value: str):
         return "rules"
     p = Path(name)
     if p.is_file():
-        return load_model(p)
+        return load_model(p, trust_pickle=trust_pickle)
     if name.lower() in CLASSIFIER_NAMES:
         raise FrbdError(
             f"classifier {name!r} must be trained first: frbd train {name.lower()} DATASET --out MODEL, "
