@@ -289,3 +289,62 @@ def test_check_batch_errors():
     with pytest.raises(FrbdError, match="band"):
         squared_envelope_spectrum(np.ones((1, 100)) + np.arange(100), FS, (5000.0, 100.0))
     assert check_batch(np.arange(32)).shape == (1, 32)
+
+
+# ---- discrete/random separation and the improved envelope spectrum ------------------------------
+def test_drs_gain_keeps_lines_and_drops_noise():
+    from classify.features.envelope import drs_gain, drs_random_spectra, window_spectra
+
+    rng = np.random.default_rng(0)
+    n = 12_000
+    t = np.arange(5 * n) / FS
+    x = np.sin(2 * np.pi * 200.0 * t) + 0.5 * rng.standard_normal(t.size)
+    X = x.reshape(5, n)
+    f, g = drs_gain(X, FS)
+    assert g[np.argmin(np.abs(f - 200.0))] > 0.9  # the line is deterministic
+    far = (np.abs(f - 200.0) > 50) & (f > 20)
+    assert np.median(g[far]) < 0.2  # the noise is not
+    R = drs_random_spectra(window_spectra(X), n, FS, f, g)
+    k = int(round(200.0 * n / FS))
+    assert np.abs(R[:, k]).mean() < 0.1 * np.abs(window_spectra(X)[:, k]).mean()
+    with pytest.raises(FrbdError, match="segment \\+ delay"):
+        drs_gain(X[:, :1000], FS)
+
+
+def _slow_ies(x, fs, nperseg, hop, band, alphas_idx):
+    """Frames by hand, a periodic Hann window, |rfft|^2, and the cyclic DFT of each bin's power as
+    an explicit sum at the requested cyclic bins: the mean |coherence| over the band."""
+    from scipy.signal import get_window
+
+    w = get_window("hann", nperseg)
+    x = x - x.mean()
+    starts = range(0, x.size - nperseg + 1, hop)
+    P = np.array([np.abs(np.fft.rfft(x[s : s + nperseg] * w)) ** 2 for s in starts]).T  # (f, frames)
+    f = np.fft.rfftfreq(nperseg, 1 / fs)
+    P = P[(f >= band[0]) & (f <= band[1])]
+    m = P.shape[1]
+    out = []
+    for a in alphas_idx:
+        e = np.exp(-2j * np.pi * a * np.arange(m) / m)
+        out.append(np.mean(np.abs(P @ e) / np.abs(P.sum(axis=1))))
+    return np.array(out)
+
+
+def test_improved_envelope_spectrum_matches_a_slow_reference_and_finds_the_modulation():
+    from classify.features.envelope import improved_envelope_spectrum
+
+    rng = np.random.default_rng(1)
+    t = np.arange(int(3 * FS)) / FS
+    x = (1 + 0.8 * np.cos(2 * np.pi * 37.0 * t)) * rng.standard_normal(t.size)
+    alpha, ies = improved_envelope_spectrum(x, FS, band_hz=(500.0, 4000.0), nperseg=128, max_cyclic_hz=1000.0)
+    hop = int(FS // 2000)
+    idx = [1, 5, int(np.argmin(np.abs(alpha - 37.0))), 200]
+    np.testing.assert_allclose(ies[idx], _slow_ies(x, FS, 128, hop, (500.0, 4000.0), idx), rtol=1e-9)
+    assert ies[0] == pytest.approx(1.0)
+    k = int(np.argmax(ies[5:])) + 5
+    assert abs(alpha[k] - 37.0) <= alpha[1]  # the modulation frequency, to the resolution
+    assert ies[k] > 10 * np.median(ies[5:])
+    _, flat = improved_envelope_spectrum(rng.standard_normal(t.size), FS)
+    assert flat[5:].max() < 0.25 * ies[k]  # stationary noise: no cyclic line
+    with pytest.raises(FrbdError, match="band_hz"):
+        improved_envelope_spectrum(x, FS, band_hz=(5000.0, 7000.0))

@@ -63,7 +63,10 @@ __all__ = [
     "check_batch",
     "default_max_lag_hz",
     "family_evidence",
+    "drs_gain",
+    "drs_random_spectra",
     "fast_kurtogram",
+    "improved_envelope_spectrum",
     "local_floor",
     "prewhiten_spectra",
     "reference_squared_envelope_spectrum",
@@ -714,7 +717,7 @@ def family_evidence(
 
 # ---- discrete/random separation ------------------------------------------------------------
 def drs_gain(
-    X, fs_hz: float, *, segment_s: float = 0.25, delay_s: float = 0.1
+    X, fs_hz: float, *, segment_s: float = 0.2, delay_s: float = 0.25
 ) -> tuple[np.ndarray, np.ndarray]:
     """Discrete/random separation (Antoni & Randall 2004): the share of each frequency's power that
     is deterministic (discrete lines of the shaft, gears, electrical supply).
@@ -725,12 +728,18 @@ def drs_gain(
     Hann-windowed segments of ``segment_s`` from every window of ``X``:
     ``g(f) = |S_{x,x_delay}(f)| / sqrt(S_xx(f) S_{x_delay,x_delay}(f))`` in [0, 1].
 
+    The delay is at least the segment length, so that a segment and its delayed twin share no
+    sample (overlapping windows would correlate the noise by the window's autocorrelation at that
+    lag). Defaults: 0.2 s segments (5 Hz resolution, which separates shaft harmonics at the usual
+    10-60 Hz shaft rates) and a 0.25 s delay, longer than any structural ring-down.
+
     Parameters
     ----------
     X : array-like of shape (n_windows, n_samples)
     fs_hz : float
     segment_s, delay_s : float
-        Segment length and delay in s; ``segment_s + delay_s`` must fit in a window.
+        Segment length and delay in s (``delay_s >= segment_s``); ``segment_s + delay_s`` must fit in
+        a window.
 
     Returns
     -------
@@ -742,6 +751,8 @@ def drs_gain(
     L = int(round(positive_number("segment_s", segment_s, "s") * fs))
     d = int(round(positive_number("delay_s", delay_s, "s") * fs))
     n = a.shape[1]
+    if d < L:
+        raise FrbdError(f"DRS delay {delay_s:g} s must be at least the segment length {segment_s:g} s")
     if L + d > n or L < 16:
         raise FrbdError(
             f"DRS needs windows of at least segment + delay = {(L + d) / fs:.3g} s; these last {n / fs:.3g} s"
@@ -771,3 +782,67 @@ def drs_random_spectra(
     f = np.arange(Xf.shape[1]) * fs_hz / n_samples
     g = np.interp(f, freqs_hz, gain)
     return Xf * (1.0 - g)[None, :]
+
+
+# ---- cyclic spectral coherence, improved envelope spectrum -------------------------------------
+def improved_envelope_spectrum(
+    x,
+    fs_hz: float,
+    *,
+    band_hz: tuple[float, float] | None = None,
+    nperseg: int | None = None,
+    max_cyclic_hz: float = 1000.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Improved envelope spectrum (IES): the spectral coherence integrated over a band of spectral
+    frequencies (Antoni 2007 "Cyclic spectral analysis of rolling-element bearing signals";
+    Borghesani et al.; Mauricio et al. 2020).
+
+    The spectral coherence is estimated with the cyclic modulation spectrum: a short-time Fourier
+    transform (Hann window of ``nperseg`` samples, hop ``R``) gives ``|X(t, f)|^2``; its Fourier
+    transform over the frames, normalised by its mean, is ``gamma(alpha, f)`` in [0, 1] (0 for
+    stationary noise, large where the power at ``f`` is modulated at the cyclic frequency
+    ``alpha``). The IES is the mean of ``|gamma|`` over the bins of ``band_hz``: unlike the envelope
+    of one band, every frequency counts with the same weight, whatever its power.
+
+    Parameters
+    ----------
+    x : array-like of shape (n_samples,)
+    fs_hz : float
+    band_hz : (f_lo, f_hi), optional
+        Spectral band integrated; default 0.02 fs to ``fs / 2.56``.
+    nperseg : int, optional
+        STFT window (samples); default the power of 2 nearest ``fs / 94`` (about 94 Hz resolution,
+        128 at 12 kHz: wide enough for a resonance, short against the time between impacts).
+    max_cyclic_hz : float
+        Highest cyclic frequency wanted; sets the hop ``R = floor(fs / (2 max_cyclic_hz))``.
+
+    Returns
+    -------
+    (alpha_hz, ies) : ndarrays of shape (n_alpha,)
+        Cyclic frequencies (resolution ``fs / (R n_frames)``, about 1 / duration) and the IES
+        (dimensionless); ``ies[0]`` is 1 by construction.
+    """
+    import scipy.signal as ss
+
+    a = check_batch(x, "x")[0]
+    fs = positive_number("fs_hz", fs_hz, "Hz")
+    n = int(nperseg) if nperseg is not None else int(2 ** round(math.log2(fs / 94.0)))
+    hop = max(1, int(math.floor(fs / (2.0 * positive_number("max_cyclic_hz", max_cyclic_hz, "Hz")))))
+    if n < 8 or n > a.size // 4:
+        raise FrbdError(f"nperseg {n} must be in [8, {a.size // 4}] for {a.size} samples")
+    lo, hi = (0.02 * fs, fs * USABLE_BANDWIDTH_FRACTION) if band_hz is None else map(float, band_hz)
+    if not (0 <= lo < hi <= fs / 2):
+        raise FrbdError(f"band_hz must satisfy 0 <= f_lo < f_hi <= {fs / 2:g} Hz, got ({lo:g}, {hi:g})")
+    f, _, Z = ss.stft(
+        a - a.mean(), fs, window="hann", nperseg=n, noverlap=n - hop, boundary=None, padded=False
+    )
+    sel = (f >= lo) & (f <= hi)
+    if not sel.any():
+        raise FrbdError(f"band ({lo:g}, {hi:g}) Hz holds no STFT bin of {fs / n:g} Hz")
+    P = np.abs(Z[sel]) ** 2  # (n_f, n_frames)
+    S = sfft.rfft(P, axis=1)
+    mean = np.abs(S[:, :1])
+    coh = np.zeros_like(np.abs(S))
+    np.divide(np.abs(S), mean, out=coh, where=mean > 0)
+    alpha = np.arange(S.shape[1]) * (fs / hop) / P.shape[1]
+    return alpha, coh.mean(axis=0)
