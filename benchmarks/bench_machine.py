@@ -93,10 +93,42 @@ def run(root: Path, methods: tuple[str, ...]) -> dict:
     }
 
 
+def ies_ball_evidence(root: Path) -> dict:
+    """The improved envelope spectrum of each 12 kHz fault record's own sensor (whole band): how often
+    it holds a 2xBSF comb (3 of 5 harmonics 12 dB over the local floor, +/-2 % slip) of the faulty
+    bearing, for the ball records and for the others (a false comb)."""
+    from classify.features.envelope import family_evidence, improved_envelope_spectrum
+    from frbd_data.recordings.loaders import cwru_files, load_cwru
+
+    found = {"rolling_element": [0, 0], "other": [0, 0]}
+    files = []
+    for p in cwru_files(root):
+        rec0 = load_cwru(p, "DE")
+        end = rec0.extra["fault_end"]
+        if end == "none" or rec0.fs_hz != 12_000.0:
+            continue
+        rec = rec0 if end == "DE" else load_cwru(p, "FE")
+        alpha, ies = improved_envelope_spectrum(rec.signal, rec.fs_hz)
+        freqs = rec.bearing.frequencies(rec.speed_rpm)
+        ev = family_evidence((ies**2)[None, :], alpha[1], freqs, families=("two_bsf",))
+        hit = int(ev["two_bsf"].n_significant[0]) >= 3
+        key = "rolling_element" if rec.fault_type == "rolling_element" else "other"
+        found[key][0] += hit
+        found[key][1] += 1
+        if hit:
+            files.append(f"{p.name} ({rec.fault_type})")
+    return {
+        "two_bsf_comb_in_ies": {k: {"found": v[0], "n": v[1]} for k, v in found.items()},
+        "files": files,
+        "note": "no decision uses this; it shows whether the IES adds ball evidence the rules lack",
+    }
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cwru", type=Path, default=DEFAULT_CWRU, help="folder of the CWRU .mat files")
     ap.add_argument("--methods", nargs="+", default=["cpw", "cpw,drs", "drs", "raw"])
+    ap.add_argument("--ies", action="store_true", help="also the IES ball-evidence count")
     args = ap.parse_args(argv)
     if not args.cwru.is_dir():
         print(f"bench_machine: no CWRU folder at {args.cwru}", file=sys.stderr)
@@ -104,6 +136,8 @@ def main(argv=None) -> int:
     from classify.models.machine import parse_methods
 
     out = {"cwru": str(args.cwru), "runs": [run(args.cwru, parse_methods(m)) for m in args.methods]}
+    if args.ies:
+        out["ies"] = ies_ball_evidence(args.cwru)
     print(json.dumps(out, indent=1))
     return 0
 
