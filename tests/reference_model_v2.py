@@ -33,7 +33,7 @@ def reference_integrate_v2(
     def_arc_radius, def_rx_outer, def_rx_inner, def_gate, def_phase, def_refcos,
     unb_n, unb_phase, runout_m, runout_phase, k_support, c_support,
     cage_dyn, cage_inertia, trac_mu, trac_sc, drag_nm, pitch_m, cage_w0,
-    mode_w2, stab_w2, refine_contact, refine_hold,
+    mode_w2, stab_w2, refine_hold,
 ):  # fmt: skip
     n_lin = lin_minv.shape[0]
     nb = beta_cos.shape[0]
@@ -181,4 +181,4 @@ def reference_integrate_v2(
             rec_force[k // rec_every - 1] = loads
             rec_shaft[k // rec_every - 1] = sol.y[0:2, k]
             rec_cage[k // rec_every - 1] = sol.y[-1, k] if cage_dyn else cage_ratio * speed_of(t_eval[k])
-    return acc, rec_force, rec_cage, rec_shaft, 0, np.zeros(n_steps * n_sub), np.zeros(n_steps, np.uint8)
+    return acc, rec_force, rec_cage, rec_shaft, 0

@@ -75,6 +75,8 @@ def test_default_model_runs_the_v1_kernel(monkeypatch):
     assert not ModelOptions().uses_v2
     assert ModelOptions.v2().uses_v2 and model_for("v2") == ModelOptions.v2()
     assert model_for("v1", "rigid", "dry") == ModelOptions("rigid", "dry")
+    k = model_for("v2-kinematic-cage")
+    assert k.cage == "kinematic" and k.multirate and k.unbalance_grade_mm_s == 6.3
 
     def boom(*a, **k):
         raise AssertionError("the default model must not run the v2 kernel")

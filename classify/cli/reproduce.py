@@ -40,11 +40,11 @@ def reproduce() -> None:
 @click.option("--overwrite", is_flag=True, help="Write into a non-empty --out folder.")
 @click.option(
     "--physics",
-    type=click.Choice(["v1", "v2"]),
+    type=click.Choice(["v1", "v2", "v2-kinematic-cage"]),
     default="v1",
     show_default=True,
     help="Simulator physics: v1 the default model, v2 multirate stepping, shaft unbalance and the "
-    "traction-driven cage.",
+    "traction-driven cage, v2-kinematic-cage v2 with the kinematic cage.",
 )
 def paper(out_dir, quick, cwru_root, benchmark_dir, overwrite, physics):
     """Wang et al. (Machines 2025): Tables 3-4, Figs. 5-7 and 9-13, Sec. 3.3, each beside the paper.

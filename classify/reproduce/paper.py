@@ -469,18 +469,25 @@ def four_variants(s: Settings) -> Item:
         ", ".join(f"{k} {peaks[k]:.2f}" for k in peaks.index) + f" Hz (spread {spread:.2f} Hz, "
         f"resolution {df_hz:.2g} Hz)",
         shift and spread > df_hz,
-        "the cage runs at the kinematic speed in every variant (slip is random with zero mean), so the four "
-        "variants peak at the same BPFO within the frequency resolution; they differ in amplitude, not in "
-        "frequency (README, Known differences)",
+        _bpfo_shift_why(s, peaks, results),
     )
     fg = peaks["flexible_grease"]
     err = 100 * abs(fg / 91.445 - 1)
+    fg_slip = results["flexible_grease"].metadata.get("physics_v2", {}).get("cage_steady_slip", 0.0)
     it.claim(
         "Fig. 6: the FRBD model with lubrication peaks within 0.1 % of the theoretical BPFO",
         "91.58 Hz against 91.445 Hz (the paper says within 0.1 %; 91.58 is 0.15 % off)",
         f"{fg:.2f} Hz, {err:.2f} % from 91.445 Hz",
         err < 0.1,
-        "" if err < 0.1 else "the peak lies further than 0.1 % from theory",
+        ""
+        if err < 0.1
+        else "the peak lies further than 0.1 % from theory"
+        + (
+            f" (the traction-driven cage of physics {s.physics} slips {100 * fg_slip:.2f} % with grease)"
+            if fg_slip > 0
+            else ""
+        )
+        + "; the paper's own 91.58 Hz is 0.15 % from 91.445 Hz, outside the 0.1 % it states",
     )
     dbs = d.loc["flexible_grease", [f"h{h}_db" for h in range(1, 6)]].to_numpy(dtype=float)
     visible = int(np.sum(dbs >= 12.0))
@@ -536,6 +543,41 @@ def four_variants(s: Settings) -> Item:
     it.figures["fig5_time_histories.png"] = fig5
     it.figures["fig6_envelope_spectra.png"] = fig6
     return it
+
+
+def _bpfo_shift_why(s: Settings, peaks, results: dict) -> str:
+    """Why the four variants' BPFO peaks do not shift as in the paper's Fig. 6, from the paper's own
+    numbers (a peak above the kinematic BPFO needs a cage faster than rolling, and the cage speed
+    that the peak implies against the paper's Fig. 7 range) and the model's cage."""
+    z = 8  # the 6203-2RS's balls
+    lo, hi = PAPER["cage_hz_range"]
+    need = {k: v / z for k, v in PAPER["bpfo_peaks_hz"].items()}
+    outside = [f"{k} {v:.3f} Hz" for k, v in need.items() if not lo <= v <= hi]
+    paper_part = (
+        f"the paper's four peaks all lie above the kinematic BPFO {91.443:.2f} Hz (by "
+        f"{100 * (min(PAPER['bpfo_peaks_hz'].values()) / 91.443 - 1):.2f}-"
+        f"{100 * (max(PAPER['bpfo_peaks_hz'].values()) / 91.443 - 1):.2f} %), so the cage would run faster "
+        "than pure rolling, which slip cannot give with a turning inner ring; peak / Z gives cages at "
+        + ", ".join(outside)
+        + f", outside the paper's own Fig. 7 range {lo}-{hi} Hz"
+    )
+    slip = {k: r.metadata.get("physics_v2", {}).get("cage_steady_slip", 0.0) for k, r in results.items()}
+    if any(v > 0 for v in slip.values()):
+        model_part = (
+            f"the traction-driven cage (physics {s.physics}) predicts the slip "
+            + ", ".join(f"{k} {100 * v:.3f} %" for k, v in slip.items())
+            + " (BPFO "
+            + ", ".join(f"{k} {91.443 * (1 - v):.2f}" for k, v in slip.items())
+            + " Hz): dry above grease as in the paper, race flexibility without effect, all below theory "
+            f"and within {100 * max(slip.values()) * 91.443 / 100:.2f} Hz of each other"
+        )
+    else:
+        model_part = (
+            "the cage runs at the kinematic speed in every variant (slip is random with zero mean), so the "
+            "four variants peak at the same BPFO within the frequency resolution; they differ in amplitude, "
+            "not in frequency (physics v2 adds a traction-driven cage: docs/physics.md)"
+        )
+    return model_part + "; " + paper_part
 
 
 # ---- Fig. 9 and 10: speed ------------------------------------------------------------------------
@@ -1145,17 +1187,26 @@ def table4(s: Settings, cwru_root: Path | None = None) -> Item:
             f"; no clear line in the simulation at {', '.join(missing)}: the model's outer-race response has "
             "no shaft-rate modulation (no unbalance or run-out; the outer-race defect does not turn), so "
             "fr is absent from its envelope while the rig's shows it"
+            + ("; --physics v2 adds the shaft unbalance that gives it" if s.physics == "v1" else "")
             if missing
             else ""
         ),
     )
     fo = df[(df.location == "outer") & (df.peak == "fo")].iloc[0]
+    kin_fo = _kinematic_bpfo(fo["speed_rpm"])
     it.claim(
         "Table 4: the simulated fo within 0.3 % of the experiment",
         "91.58 Hz against 91.8 Hz (0.24 %)",
         f"{fo['frbd_sim_hz']:.2f} Hz against {fo['cwru_hz']:.2f} Hz ({fo['error_pct']:.2f} %)",
         bool(fo["error_pct"] < 0.3),
-        "",
+        ""
+        if fo["error_pct"] < 0.3
+        else (
+            f"the CWRU line lies {100 * (fo['cwru_hz'] / kin_fo - 1):+.2f} % from the kinematic BPFO at the "
+            f"record's own speed ({kin_fo:.2f} Hz), the simulation "
+            f"{100 * (fo['frbd_sim_hz'] / kin_fo - 1):+.2f} %: a cage that slips (physics v2's traction "
+            "cage) can only lower the simulated line"
+        ),
     )
     weak = [
         f"{r.location} {r.peak} ({who} {db:.1f} dB)"
@@ -1197,6 +1248,12 @@ def table4(s: Settings, cwru_root: Path | None = None) -> Item:
 
 
 # ---- Sec. 3.3: diagnosis comparison ---------------------------------------------------------------
+def _kinematic_bpfo(speed_rpm: float) -> float:
+    from frbd_data.bearings import catalogue
+
+    return catalogue(BEARING).frequencies(float(speed_rpm)).bpfo_hz
+
+
 def _is_neural(name: str) -> bool:
     return str(name).startswith("cnn")
 
@@ -1408,8 +1465,9 @@ def reproduce_paper(
     overwrite : bool
         Write into a non-empty ``out_dir``.
     physics : str
-        The simulator's physics preset: ``v1`` (the default model) or ``v2`` (multirate stepping,
-        shaft unbalance G 6.3, traction-driven cage; :meth:`frbd_data.physics.simulator.ModelOptions.v2`).
+        The simulator's physics preset: ``v1`` (the default model), ``v2`` (multirate stepping,
+        shaft unbalance G 6.3, traction-driven cage; :meth:`frbd_data.physics.simulator.ModelOptions.v2`)
+        or ``v2-kinematic-cage`` (v2 with the kinematic cage).
 
     Returns
     -------

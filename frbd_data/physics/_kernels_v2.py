@@ -10,12 +10,10 @@ oversampling of the step rule without its defect-edge limit). A coarse step is i
 transition (``lin_phi_f``, ``lin_corr_f``), when a ball is on or within 2.5 coarse steps of a
 defect (outer, inner or ball: ``def_refcos``, the cosine of that window's half angle), for
 ``refine_hold`` coarse steps after that (the impact rings down), while the contacts stiffen the
-ring modes beyond ``stab_w2`` (``mode_w2`` + tangent contact stiffness / modal mass) and, with
-``refine_contact``, when a ball's contact opens or closes (its approach changes sign between the
-last and the next coarse boundary, predicted linearly); every other coarse step is one step.
+ring modes beyond ``stab_w2`` (``mode_w2`` + tangent contact stiffness / modal mass); every other
+coarse step is one step.
 The sensor reads the mean acceleration over each coarse step, (v_end - v_start) / dt, so the
-fine steps inside it average exactly as a uniform fine grid would; their own values are returned
-too (``fine_acc``) for the anti-aliased output. At a switch between the two step sizes the
+fine steps inside it average exactly as a uniform fine grid would. At a switch between the two step sizes the
 linear DOFs are rescaled by the ratio of their impulse corrections (tan(x)/x, x = omega dt / 2),
 which maps the quasi-static state of one step size onto that of the other with the contacts
 seeing the same positions; without it every switch would kick the stiff DOFs at the defect rate.
@@ -122,14 +120,11 @@ def integrate_v2(
     cage_w0,
     mode_w2,
     stab_w2,
-    refine_contact,
     refine_hold,
 ):
     """Integrate n_steps coarse steps of dt_s (module docstring). Returns the raw sensor
     acceleration (one value per coarse step), and every ``rec_every`` coarse steps the ball loads
-    (N), the cage speed (rad/s) and the shaft displacement (m), the number of refined steps, the
-    sensor at the fine rate inside the refined steps (flat, n_sub per coarse step; undefined
-    elsewhere) and the mask of refined coarse steps."""
+    (N), the cage speed (rad/s) and the shaft displacement (m), and the number of refined steps."""
     n_lin = lin_phi.shape[0]
     nb = beta_cos.shape[0]
     n_def = def_type.shape[0]
@@ -138,25 +133,17 @@ def integrate_v2(
     v = np.zeros(n_lin)
     gen = np.zeros(n_lin)
     v_start = np.zeros(n_lin)
-    v_sub = np.zeros(n_lin)
     vp = np.zeros(n_lin)
     cos_b = np.zeros(nb)
     sin_b = np.zeros(nb)
     u_b = np.zeros(nb)
     rate = np.zeros(nb)
     ball_force = np.zeros(nb)
-    # contact approach of each ball at this and at the last coarse boundary (contact opening/closing)
-    far = -1.0
-    delta_b = np.full(nb, far)
-    delta_prev = np.full(nb, far)
     n_max = max(n_outer, n_inner, 1)
     cn = np.zeros(n_max + 1)
     sn = np.zeros(n_max + 1)
     n_rec = n_steps // rec_every
     acc = np.empty(n_steps)
-    # the sensor at the fine rate inside refined coarse steps (for the anti-aliased output)
-    fine_acc = np.empty(n_steps * n_sub)
-    refined = np.zeros(n_steps, np.uint8)
     rec_force = np.empty((n_rec, nb))
     rec_cage = np.empty(n_rec)
     rec_shaft = np.empty((n_rec, 2))
@@ -349,7 +336,6 @@ def integrate_v2(
             sj = sin_b[j]
             u = u_b[j]
             rb = r0_m + u + wbound + film_max
-            delta_b[j] = far
             if rb <= 0.0 or rb * rb + axial_m * axial_m <= a0_m * a0_m:
                 continue
             du = dvx * cj + dvy * sj
@@ -409,7 +395,6 @@ def integrate_v2(
                 a = math.sqrt(r * r + axial_m * axial_m)
                 ratio = r / a
             delta = a - a0_m
-            delta_b[j] = delta
             if delta <= 0.0:
                 continue
             sq = math.sqrt(delta)
@@ -462,12 +447,6 @@ def integrate_v2(
             vys += h * uy * inv_ms
             for i in range(n_lin):
                 v[i] += h * gen[i] * lin_minv[i]
-            if nsub_cur > 1:
-                a_sub = 0.0
-                for i in range(n_lin):
-                    a_sub += sens_w[i] * (v[i] - v_sub[i])
-                    v_sub[i] = v[i]
-                fine_acc[step * n_sub + sub - 1] = a_sub / dtk
             if sub < nsub_cur:
                 sub += 1
                 continue
@@ -475,8 +454,6 @@ def integrate_v2(
             for i in range(n_lin):
                 a_sens += sens_w[i] * (v[i] - v_start[i]) * inv_dt
             acc[step] = a_sens
-            if nsub_cur > 1:
-                refined[step] = 1
             step += 1
             if step % rec_every == 0 and ir < n_rec:
                 for j in range(nb):
@@ -490,7 +467,6 @@ def integrate_v2(
         # ---- the next coarse step: refine it when a ball is on or near a defect ---------
         for i in range(n_lin):
             v_start[i] = v[i]
-            v_sub[i] = v[i]
         refine = False
         for d in range(n_def):
             typ = def_type[d]
@@ -520,18 +496,6 @@ def integrate_v2(
             # keep the fine step while the impact rings down
             hold_left -= 1
             refine = True
-        if refine_contact and not refine:
-            # a contact opening or closing within the next coarse step (linear prediction)
-            for j in range(nb):
-                d0 = delta_b[j]
-                if d0 == far or delta_prev[j] == far:
-                    continue
-                d1 = d0 + 1.5 * (d0 - delta_prev[j])
-                if (d0 > 0.0) != (d1 > 0.0) or (d0 > 0.0) != (delta_prev[j] > 0.0):
-                    refine = True
-                    break
-        for j in range(nb):
-            delta_prev[j] = delta_b[j]
         if not refine:
             # the contacts stiffen the ring modes: refine while the stiffest one is too fast for dt
             for i in range(2, n_lin):
@@ -558,4 +522,4 @@ def integrate_v2(
         dtk = dt_s / nsub_cur
         h = 0.5 * dtk
         sub = 1
-    return acc, rec_force, rec_cage, rec_shaft, n_refined, fine_acc, refined
+    return acc, rec_force, rec_cage, rec_shaft, n_refined

@@ -294,17 +294,20 @@ class ModelOptions:
         )
 
 
-#: named physics presets: ``v1`` the default model, ``v2`` every new option on
-PHYSICS = ("v1", "v2")
+#: named physics presets: ``v1`` the default model, ``v2`` every new option on,
+#: ``v2-kinematic-cage`` v2 with the kinematic cage of v1 (multirate stepping and unbalance)
+PHYSICS = ("v1", "v2", "v2-kinematic-cage")
 
 
 def model_for(physics: str, races: str = "flexible", lubrication: str = "grease", **kw) -> ModelOptions:
     """The ModelOptions of a named physics preset (``v1``: today's default model; ``v2``:
-    :meth:`ModelOptions.v2`)."""
+    :meth:`ModelOptions.v2`; ``v2-kinematic-cage``: v2 with the kinematic cage)."""
     if physics == "v1":
         return ModelOptions(races, lubrication, **kw)
     if physics == "v2":
         return ModelOptions.v2(races, lubrication, **kw)
+    if physics == "v2-kinematic-cage":
+        return ModelOptions.v2(races, lubrication, **{"cage": "kinematic", **kw})
     raise FrbdError(f"physics must be one of {', '.join(PHYSICS)}, got {physics!r}")
 
 
@@ -638,11 +641,11 @@ TRACTION = {"grease": (0.04, 0.02), "dry": (0.10, 0.005)}
 
 #: multirate: a coarse step is refined while the contact-stiffened ring modes reach omega dt of this
 STABILITY_OMEGA_DT = 1.9
-#: multirate: also refine the coarse steps in which a ball's contact opens or closes
-REFINE_CONTACT = True
-#: multirate: keep the fine step this long after a ball leaves a defect window (s): the impact
-#: rings down in the contacts and the stiff ring modes (several periods of the >= 10 kHz modes)
-REFINE_HOLD_S = 3e-4
+#: multirate: keep the fine step after a ball leaves a defect window while the impact rings down:
+#: this many decay times 1/(zeta omega) of the slowest included ring mode, and at least
+#: REFINE_HOLD_MIN_S (rigid races: the contacts and the housing)
+REFINE_HOLD_DECAYS = 1.5
+REFINE_HOLD_MIN_S = 3e-4
 
 
 def ball_mass_kg(bearing: Bearing) -> float:
@@ -716,35 +719,12 @@ def steady_cage_slip(mu_lim: float, s_c: float, drag_nm: float, load_sum_n: floa
     return -s_c * math.log(1.0 - drag_nm / cap)
 
 
-def _antialias_refined(acc: np.ndarray, fine: np.ndarray, refined: np.ndarray, n_sub: int) -> np.ndarray:
-    """The coarse-step sensor values of the refined steps, anti-aliased from their fine substeps.
-
-    A coarse sample is the mean acceleration over its step (a boxcar), which folds whatever the
-    impacts put above the coarse Nyquist frequency back into the band. Around every run of refined
-    steps the fine-rate signal (fine substeps where refined, each coarse value held elsewhere) is
-    low-passed below the coarse Nyquist frequency (windowed-sinc FIR, linear phase, unit DC gain)
-    and averaged back over each coarse step; coarse steps away from the runs keep their value."""
-    from scipy.signal import firwin
-
-    taps = firwin(8 * n_sub + 1, 0.7 / n_sub)  # cutoff 0.7 x the coarse Nyquist, at the fine rate
-    half = 4 * n_sub
-    pad = 5  # coarse steps each side of a run (the FIR spans 4)
-    out = acc.copy()
-    idx = np.flatnonzero(refined)
-    starts = idx[np.r_[True, np.diff(idx) > 2 * pad]]
-    ends = idx[np.r_[np.diff(idx) > 2 * pad, True]] + 1
-    n = acc.size
-    for a, b in zip(starts, ends, strict=True):
-        lo, hi = max(0, a - 2 * pad), min(n, b + 2 * pad)
-        seg = np.repeat(acc[lo:hi], n_sub)
-        sel = np.flatnonzero(refined[lo:hi])
-        cols = (sel[:, None] * n_sub + np.arange(n_sub)).ravel()
-        seg[cols] = fine[((sel + lo)[:, None] * n_sub + np.arange(n_sub)).ravel()]
-        y = np.convolve(np.r_[np.full(half, seg[0]), seg, np.full(half, seg[-1])], taps, "valid")
-        yc = y.reshape(-1, n_sub).mean(axis=1)
-        ka, kb = max(lo, a - pad), min(hi, b + pad)
-        out[ka:kb] = yc[ka - lo : kb - lo]
-    return out
+def _refine_hold_s(lin: dict, opts: ModelOptions) -> float:
+    """How long the multirate kernel keeps the fine step after a defect (REFINE_HOLD_DECAYS)."""
+    w = lin["mode_omegas"]
+    if w.size == 0 or opts.ring_damping_ratio <= 0:
+        return REFINE_HOLD_MIN_S
+    return max(REFINE_HOLD_MIN_S, REFINE_HOLD_DECAYS / (opts.ring_damping_ratio * float(w.min())))
 
 
 def _run_v2(
@@ -784,7 +764,7 @@ def _run_v2(
     s0 = steady_cage_slip(mu_lim, s_c, drag, load_sum, pitch) if opts.cage == "traction" else 0.0
     w0 = omega * cage_ratio * (1.0 - s0) if op.ramp_s <= 0 else 0.0
     beta = np.arange(b.n_balls) * 2.0 * math.pi / b.n_balls
-    acc, rec_force, rec_cage, rec_shaft, n_ref, fine_acc, refined = _INTEGRATOR_V2(
+    acc, rec_force, rec_cage, rec_shaft, n_ref = _INTEGRATOR_V2(
         n_steps, dt, n_sub, rec_every, rig.shaft_mass_kg, 0.0, -total_radial, 0.0, y_s0,
         phi, corr, phi_f, corr_f, lin_minv, q0, sens_w,
         omega, op.ramp_s, cage_ratio, spin_ratio, -0.5 * math.pi, np.cos(beta), np.sin(beta), slip, slip_dt,
@@ -793,11 +773,9 @@ def _run_v2(
         *defs, gate, phase, refcos,
         f_unb, 0.0, opts.runout_um * 1e-6, 0.0, k_sup, c_sup,
         1 if opts.cage == "traction" else 0, cage_inertia_kg_m2(b), mu_lim, s_c, drag, pitch, w0,
-        lin["w"] ** 2, (STABILITY_OMEGA_DT / dt) ** 2, REFINE_CONTACT,
-        int(math.ceil(REFINE_HOLD_S / dt)),
+        lin["w"] ** 2, (STABILITY_OMEGA_DT / dt) ** 2,
+        int(math.ceil(_refine_hold_s(lin, opts) / dt)),
     )  # fmt: skip
-    if n_sub > 1 and n_ref:
-        acc = _antialias_refined(acc, fine_acc, refined.astype(bool), n_sub)
     info = {
         "fine_substeps": n_sub,
         "refined_step_fraction": n_ref / max(n_steps, 1),
