@@ -3,9 +3,10 @@
     python benchmarks/bench_cli.py --json [--cwru ../shared/data/cwru]
 
 prints one JSON object: ``frbd_version_s`` (start-up alone), ``diagnose_one_file_s`` (best of 5
-fresh ``frbd diagnose 130.mat`` runs after one warm-up that fills numba's cache; target < 2 s)
-and ``evaluate_cwru_s`` (``frbd evaluate cwru ROOT --channel auto --json``, all recordings;
-target < 30 s for the 66 files of ../shared/data/cwru), with ``n_recordings``.
+fresh ``frbd diagnose 130.mat`` runs after one warm-up that fills numba's cache: the machine-level
+diagnosis of its three sensors, DE and FE at their bearings and BA; target < 2 s),
+``diagnose_one_channel_s`` (the same with ``--channel DE``) and ``evaluate_cwru_s``
+(``frbd evaluate cwru ROOT --json``, every file as a machine), with ``n_recordings``.
 """
 
 from __future__ import annotations
@@ -51,10 +52,12 @@ def main(argv=None) -> int:
     subprocess.run(one, capture_output=True)  # warm the numba and file caches
     t_version, _ = _best([*base, "--version"], args.repeats)
     t_diag, _ = _best(one, args.repeats)
-    t_eval, out = _best([*base, "evaluate", "cwru", str(args.cwru), "--channel", "auto", "--json"], 1)
+    t_chan, _ = _best([*one, "--channel", "DE"], args.repeats)
+    t_eval, out = _best([*base, "evaluate", "cwru", str(args.cwru), "--json"], 1)
     result = {
         "frbd_version_s": round(t_version, 3),
         "diagnose_one_file_s": round(t_diag, 3),
+        "diagnose_one_channel_s": round(t_chan, 3),
         "evaluate_cwru_s": round(t_eval, 2),
         "n_recordings": len(json.loads(out)["per_recording"]),
     }

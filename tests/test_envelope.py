@@ -348,3 +348,21 @@ def test_improved_envelope_spectrum_matches_a_slow_reference_and_finds_the_modul
     assert flat[5:].max() < 0.25 * ies[k]  # stationary noise: no cyclic line
     with pytest.raises(FrbdError, match="band_hz"):
         improved_envelope_spectrum(x, FS, band_hz=(5000.0, 7000.0))
+
+
+def test_family_evidence_groups_equal_one_call_per_group():
+    from classify.features.envelope import family_evidence_groups
+
+    rng = np.random.default_rng(3)
+    freqs = catalogue("6205-2RS").frequencies(1797)
+    P = rng.exponential(size=(6, 1200))
+    P[:, 107::107] *= 30.0  # a BPFO-like comb at 1 Hz bins
+    groups = ((slice(0, 5), 12.0), (slice(5, 6), 4.7))
+    together = family_evidence_groups(P, 1.0, freqs, groups=groups)
+    for (sl, thr), got in zip(groups, together, strict=True):
+        alone = family_evidence(P[sl], 1.0, freqs, threshold_db=thr)
+        for name, e in alone.items():
+            g = got[name]
+            for field in ("fundamental_hz", "harmonic_hz", "amplitude", "floor", "db", "significant"):
+                np.testing.assert_array_equal(getattr(g, field), getattr(e, field), err_msg=f"{name}.{field}")
+            assert g.threshold_db == thr and g.n_significant.tolist() == e.n_significant.tolist()

@@ -63,6 +63,7 @@ __all__ = [
     "check_batch",
     "default_max_lag_hz",
     "family_evidence",
+    "family_evidence_groups",
     "drs_gain",
     "drs_random_spectra",
     "fast_kurtogram",
@@ -638,7 +639,48 @@ def family_evidence(
     -------
     dict of str to FamilyEvidence
     """
-    P = np.asarray(power, dtype=np.float64)
+    return family_evidence_groups(
+        power,
+        df_hz,
+        freqs,
+        groups=((slice(None), threshold_db),),
+        families=families,
+        n_harmonics=n_harmonics,
+        slip=slip,
+        floor_half_width_hz=floor_half_width_hz,
+    )[0]
+
+
+def family_evidence_groups(
+    power: np.ndarray,
+    df_hz: float,
+    freqs: FaultFrequencies,
+    *,
+    groups: tuple[tuple[slice, float], ...],
+    families: tuple[str, ...] = ("bpfo", "bpfi", "two_bsf", "bsf", "ftf"),
+    n_harmonics: int = 5,
+    slip: float = 0.02,
+    floor_half_width_hz: float | None = None,
+) -> list[dict[str, FamilyEvidence]]:
+    """:func:`family_evidence` of several groups of rows of one power array at once, each group with
+    its own threshold (e.g. the windows at 12 dB and their average at the averaged-spectrum
+    threshold): the same numbers as one call per group, in one pass.
+
+    Parameters
+    ----------
+    groups : tuple of (slice, threshold_db)
+        Rows of ``power`` and the threshold they are judged with.
+
+    Returns
+    -------
+    list of dict of str to FamilyEvidence
+        One dict per group, in order.
+    """
+    P_all = np.asarray(power, dtype=np.float64)
+    idx = [np.arange(P_all.shape[0])[sl] for sl, _ in groups]
+    P = P_all[np.concatenate(idx)] if len(idx) > 1 else P_all[idx[0]]
+    thr = np.concatenate([np.full(len(r), float(t)) for r, (_, t) in zip(idx, groups, strict=True)])
+    bounds = np.cumsum([0, *(len(r) for r in idx)])
     nw, n_lags = P.shape
     k = int(n_harmonics)
     hs = np.arange(1, k + 1, dtype=np.float64)
@@ -650,8 +692,8 @@ def family_evidence(
     P3[:, :-1] = np.maximum(P3[:, :-1], P[:, 1:])
     P3[:, 0] = 0.0
     logP3 = np.log10(np.maximum(P3, 1e-300))
-    t_log = threshold_db / 10.0
-    out: dict[str, FamilyEvidence] = {}
+    t_log = (thr / 10.0)[:, None, None]
+    out: list[dict[str, FamilyEvidence]] = [{} for _ in groups]
     rows = np.arange(nw)
     for name in families:
         attr, sb_attr, fault_type = FAMILIES[name]
@@ -683,7 +725,7 @@ def family_evidence(
         pk = cand[rows[:, None], np.arange(k)[None, :], np.argmax(vals, axis=2)]  # (n, k)
         pk_pow = P[rows[:, None], pk]
         db = 10.0 * np.log10(np.maximum(pk_pow, 1e-300) / floor)
-        significant = (db >= threshold_db) & ~masked[None, :]
+        significant = (db >= thr[:, None]) & ~masked[None, :]
         sb_db = None
         sb_hz = None
         if sb_attr is not None:
@@ -697,21 +739,23 @@ def family_evidence(
                 v = P[rows[:, None, None], cand].max(axis=2)
                 sb[:, :, s_i] = 10.0 * np.log10(np.maximum(v, 1e-300) / floor)
             sb_db = sb
-        out[name] = FamilyEvidence(
-            family=name,
-            fault_type=fault_type,
-            nominal_hz=f0,
-            fundamental_hz=fund,
-            harmonic_hz=pk * df_hz,
-            amplitude=np.sqrt(pk_pow),
-            floor=np.sqrt(floor),
-            db=db,
-            masked=masked,
-            sideband_hz=sb_hz,
-            sideband_db=sb_db,
-            threshold_db=threshold_db,
-            significant=significant,
-        )
+        for g, (_, t) in enumerate(groups):
+            r = slice(bounds[g], bounds[g + 1])
+            out[g][name] = FamilyEvidence(
+                family=name,
+                fault_type=fault_type,
+                nominal_hz=f0,
+                fundamental_hz=fund[r],
+                harmonic_hz=pk[r] * df_hz,
+                amplitude=np.sqrt(pk_pow[r]),
+                floor=np.sqrt(floor[r]),
+                db=db[r],
+                masked=masked,
+                sideband_hz=sb_hz,
+                sideband_db=None if sb_db is None else sb_db[r],
+                threshold_db=float(t),
+                significant=significant[r],
+            )
     return out
 
 

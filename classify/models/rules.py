@@ -78,6 +78,7 @@ from classify.features.envelope import (
     drs_gain,
     drs_random_spectra,
     family_evidence,
+    family_evidence_groups,
     prewhiten_spectra,
     spectral_kurtosis,
     window_spectra,
@@ -441,15 +442,25 @@ class EnvelopeRuleClassifier(ClassifierMixin, BaseEstimator):
             raise FrbdError(f"no band of at least {min_bw:.0f} Hz fits below {f_top:.0f} Hz")
         fams = (*DECISION_FAMILIES, *REPORTED_FAMILIES)
         evidence = []
-        mean_power = []
-        nsig = {f: np.zeros((a.shape[0], len(bands)), dtype=int) for f in fams}
-        score = {f: np.zeros((a.shape[0], len(bands))) for f in fams}
+        avg_evidence = []
+        nw = a.shape[0]
+        # recording level: the window-averaged SES of each band, threshold for the mean of W spectra
+        w_db = averaged_threshold_db(self.threshold_db, nw)
+        groups = ((slice(0, nw), self.threshold_db), (slice(nw, nw + 1), w_db))
+        nsig = {f: np.zeros((nw, len(bands)), dtype=int) for f in fams}
+        score = {f: np.zeros((nw, len(bands))) for f in fams}
         for j, band in enumerate(bands):
             P = np.abs(band_ses(Xf, n, band.k_lo, band.k_hi, n_lags)) ** 2
-            mean_power.append(P.mean(axis=0))
-            ev = family_evidence(
-                P, df, freqs, families=fams, n_harmonics=k, slip=self.slip, threshold_db=self.threshold_db
-            )
+            if averaged:  # the windows and their mean in one pass, each with its threshold
+                ev, ev_avg = family_evidence_groups(
+                    np.vstack([P, P.mean(axis=0)[None, :]]), df, freqs, groups=groups, families=fams,
+                    n_harmonics=k, slip=self.slip,
+                )  # fmt: skip
+                avg_evidence.append(ev_avg)
+            else:
+                ev = family_evidence(
+                    P, df, freqs, families=fams, n_harmonics=k, slip=self.slip, threshold_db=self.threshold_db
+                )
             evidence.append(ev)
             for f in fams:
                 observable = ev[f].n_observable >= self.min_harmonics
@@ -464,21 +475,6 @@ class EnvelopeRuleClassifier(ClassifierMixin, BaseEstimator):
             best_s[f] = score[f][np.arange(a.shape[0]), jb]
         sk_bands = band_tree(n, fs, f_max_hz=fs * USABLE_BANDWIDTH_FRACTION, min_bandwidth_hz=min_bw)
         sk = spectral_kurtosis(Xf, sk_bands) if sk_bands else np.zeros((a.shape[0], 1))
-        # recording level: the window-averaged SES of each band, threshold for the mean of W spectra
-        w_db = averaged_threshold_db(self.threshold_db, a.shape[0])
-        avg_evidence = []
-        for j in range(len(bands) if averaged else 0):
-            avg_evidence.append(
-                family_evidence(
-                    mean_power[j][None, :],
-                    df,
-                    freqs,
-                    families=fams,
-                    n_harmonics=k,
-                    slip=self.slip,
-                    threshold_db=w_db,
-                )
-            )
         labels = np.empty(a.shape[0], dtype=object)
         rules = np.empty(a.shape[0], dtype=object)
         for w in range(a.shape[0]):
