@@ -259,3 +259,23 @@ def test_simulated_machine_blames_the_simulated_fault_and_not_the_healthy_bearin
     assert (d.prediction, d.faulty_bearing) == ("outer", "DE") and d.bearing("FE").verdict == "normal"
     d = MachineDiagnoser().diagnose(machine(de_h, fe, "normal", None))
     assert d.prediction == "normal" and not any(b.faulty for b in d.bearings)
+
+
+def test_two_sensors_at_one_bearing_are_one_bearing():
+    """Horizontal and vertical accelerometers at one bearing (XJTU-SY, IMS style): one bearing entry,
+    the verdict named by its first sensor, and no false alarm from its second sensor."""
+    from dataclasses import replace
+
+    s = 5.0
+    imp = impacts(B6205.frequencies(RPM).bpfo_hz, s, 11)
+    h = replace(sensor(imp + noise(s, 12), "H", B6205, "outer"), sensor_location="test_bearing")
+    v = replace(sensor(0.7 * imp + noise(s, 13), "V", B6205, "outer"), sensor_location="test_bearing")
+    other = replace(sensor(noise(s, 14), "S", B6203, "outer"), sensor_location="support_bearing")
+    m = Machine((h, v, other), (True, True, True), "xy", "outer", "V")  # the label names the second sensor
+    assert m.bearing_channel("V") == "H" and [r.channel for r in m.sensors_at("V")] == ["H", "V"]
+    assert m.truth_for("H") == m.truth_for("V") == "outer" and m.truth_for("S") == "normal"
+    d = MachineDiagnoser().diagnose(m)
+    assert [b.channel for b in d.bearings] == ["H", "S"] and d.bearing("H").channels == ("H", "V")
+    assert (d.prediction, d.faulty_bearing) == ("outer", "H")
+    ev = evaluate_machines([m])
+    assert ev.accuracy == 1.0 and ev.bearing_scores()["false_alarms"] == 0

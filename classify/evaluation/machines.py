@@ -40,7 +40,10 @@ __all__ = ["MachineEvaluation", "evaluate_machines", "machine_groups"]
 
 
 def _truth_bearing(m: Machine) -> str | None:
-    return m.fault_channel if m.fault_type not in ("normal", *UNSCORED_LABELS) else None
+    """The channel naming the faulty bearing (its first sensor), None for a normal machine."""
+    if m.fault_type in ("normal", *UNSCORED_LABELS):
+        return None
+    return m.bearing_channel(m.fault_channel)
 
 
 def _row(d: MachineDiagnosis) -> dict:

@@ -38,7 +38,7 @@ the machine's faulty bearing is the one with the largest mean fault probability 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -121,6 +121,7 @@ class BearingVerdict:
     spectral_kurtosis_median: float = float("nan")
     seen_on: tuple[str, ...] = ()  # sensors on which this bearing's family won
     probabilities: dict | None = None  # trained classifiers
+    channels: tuple[str, ...] = ()  # every sensor at this bearing (``channel`` first)
     details: dict = field(default_factory=dict)
 
     @property
@@ -140,6 +141,7 @@ class BearingVerdict:
             "summed_db": self.strength[1],
             "spectral_kurtosis_median": _finite(self.spectral_kurtosis_median),
             "seen_on": list(self.seen_on),
+            "channels": list(self.channels or (self.channel,)),
         }
         if self.probabilities is not None:
             d["probabilities"] = dict(self.probabilities)
@@ -263,22 +265,24 @@ class MachineDiagnoser:
                 break
             fam_evidence = self.sensor_evidence(machine, method)
             used += fam_evidence
-        own = {b.channel: b for b in machine.bearing_sensors}
-        at = {s.channel: a for s, a in zip(machine.sensors, machine.at_bearing, strict=True)}
+        own = {b.channel: b for b in machine.bearing_sensors}  # bearings, named by their first sensor
+        home = {s: machine.bearing_channel(s) for s in machine.channels}  # None for a witness
         # rule 2: on each sensor, the confirmed family that best matches its bearing's geometry
         winners: dict[str, SensorEvidence] = {}
         for s in machine.channels:
             cands = [e for e in fam_evidence if e.sensor == s and e.family is not None]
             if cands:
-                winners[s] = max(cands, key=lambda e: (e.strength, at[s] and e.bearing_channel == s))
+                winners[s] = max(cands, key=lambda e: (e.strength, e.bearing_channel == home[s]))
         # rule 3: a bearing's verdict from the strongest sensor its family won on
         verdicts: dict[str, BearingVerdict] = {}
-        sk_own = {
-            c: next(
-                e for e in evidence if e.sensor == c and e.bearing_channel == c
-            ).diagnosis.spectral_kurtosis["median"]
-            for c in own
-        }
+
+        def sk_of(sensor: str, bearing: str) -> float:
+            e = next(e for e in evidence if e.sensor == sensor and e.bearing_channel == bearing)
+            return e.diagnosis.spectral_kurtosis["median"]
+
+        # each bearing's most impulsive own sensor: (median SK, sensor)
+        sk_best = {c: max((sk_of(s.channel, c), s.channel) for s in machine.sensors_at(c)) for c in own}
+        sk_own = {c: v[0] for c, v in sk_best.items()}
         for c, rec in own.items():
             won = [w for w in winners.values() if w.bearing_channel == c]
             if won:
@@ -298,27 +302,27 @@ class MachineDiagnoser:
         excl = None
         if own:
             c_max = max(own, key=lambda c: sk_own[c])
-            d_own = next(e for e in evidence if e.sensor == c_max and e.bearing_channel == c_max).diagnosis
-            thr = d_own.spectral_kurtosis["threshold"]
-            if sk_own[c_max] >= thr and c_max not in winners and c_max not in verdicts:
+            s_max = sk_best[c_max][1]
+            thr = evidence[0].diagnosis.spectral_kurtosis["threshold"]
+            if sk_own[c_max] >= thr and s_max not in winners and c_max not in verdicts:
                 excl = c_max
         for c, rec in own.items():
             if c in verdicts:
                 continue
-            own_d = next(e for e in evidence if e.sensor == c and e.bearing_channel == c).diagnosis
-            sk = sk_own[c]
-            thr = own_d.spectral_kurtosis["threshold"]
+            sk, s_c = sk_best[c]
+            thr = evidence[0].diagnosis.spectral_kurtosis["threshold"]
             if c == excl:
                 verdicts[c] = BearingVerdict(
                     c, rec.bearing.name, "rolling_element", BY_EXCLUSION,
-                    f"no BPFO/BPFI/2xBSF comb of any bearing on {c}, but its pre-whitened signal is the most "
-                    f"impulsive of the bearings' sensors (median SK {sk:.2f} >= {thr:g}) -> rolling_element "
-                    "by exclusion (lower confidence)",
-                    None, c, (0, 0.0), sk,
+                    f"no BPFO/BPFI/2xBSF comb of any bearing on {s_c}, but its pre-whitened signal is the "
+                    f"most impulsive of the bearings' sensors (median SK {sk:.2f} >= {thr:g}) -> "
+                    "rolling_element by exclusion (lower confidence)",
+                    None, s_c, (0, 0.0), sk,
                 )  # fmt: skip
                 continue
-            if c in winners:
-                w = winners[c]
+            at_c = [s.channel for s in machine.sensors_at(c) if s.channel in winners]
+            if at_c:
+                w = winners[at_c[0]]
                 why = (
                     f"its sensor's strongest comb is {w.family.upper()} of the bearing at {w.bearing_channel}"
                 )
@@ -331,7 +335,9 @@ class MachineDiagnoser:
             else:
                 why = f"no family, not impulsive (median SK {sk:.2f} < {thr:g})"
             verdicts[c] = BearingVerdict(c, rec.bearing.name, "normal", NONE, why, None, None, (0, 0.0), sk)
-        bearings = tuple(verdicts[c] for c in own)
+        bearings = tuple(
+            replace(verdicts[c], channels=tuple(s.channel for s in machine.sensors_at(c))) for c in own
+        )
         faulty = [b for b in bearings if b.faulty]
         if faulty:
             top = max(

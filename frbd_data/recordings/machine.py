@@ -98,10 +98,44 @@ class Machine:
     def channels(self) -> tuple[str, ...]:
         return tuple(s.channel for s in self.sensors)
 
+    def bearing_key(self, channel: str) -> str | None:
+        """Which bearing the sensor ``channel`` sits at (None for a witness): its
+        ``sensor_location`` and bearing model, so that two sensors at one bearing (horizontal and
+        vertical accelerometers) are one bearing; the channel itself when the location is unknown."""
+        for s, a in zip(self.sensors, self.at_bearing, strict=True):
+            if s.channel == channel:
+                if not a:
+                    return None
+                loc = str(s.sensor_location or "")
+                known = loc not in ("", "unknown")
+                return f"{loc}|{s.bearing.name}" if known else f"channel:{s.channel}"
+        raise FrbdError(f"machine {self.machine_id!r} has no channel {channel!r}; channels: {', '.join(self.channels)}")
+
     @property
     def bearing_sensors(self) -> tuple[Recording, ...]:
-        """The sensors at a bearing, one per bearing diagnosed (in sensor order)."""
-        return tuple(s for s, a in zip(self.sensors, self.at_bearing, strict=True) if a)
+        """The first sensor at each bearing, one per bearing diagnosed (in sensor order); its
+        channel names the bearing."""
+        seen, out = set(), []
+        for s, a in zip(self.sensors, self.at_bearing, strict=True):
+            key = self.bearing_key(s.channel) if a else None
+            if a and key not in seen:
+                seen.add(key)
+                out.append(s)
+        return tuple(out)
+
+    def sensors_at(self, channel: str) -> tuple[Recording, ...]:
+        """Every sensor at the bearing that the sensor ``channel`` sits at (itself first)."""
+        key = self.bearing_key(channel)
+        if key is None:
+            return ()
+        return tuple(s for s in self.sensors if self.bearing_key(s.channel) == key)
+
+    def bearing_channel(self, channel: str | None) -> str | None:
+        """The channel that names the bearing the sensor ``channel`` sits at (its first sensor)."""
+        if channel is None:
+            return None
+        key = self.bearing_key(channel)
+        return next((s.channel for s in self.bearing_sensors if self.bearing_key(s.channel) == key), None)
 
     @property
     def witnesses(self) -> tuple[Recording, ...]:
@@ -130,7 +164,7 @@ class Machine:
             return "normal"
         if self.fault_channel is None:
             return self.fault_type if len(self.bearing_sensors) == 1 else "unknown"
-        return self.fault_type if channel == self.fault_channel else "normal"
+        return self.fault_type if self.bearing_key(channel) == self.bearing_key(self.fault_channel) else "normal"
 
     def without_samples(self) -> Machine:
         return replace(self, sensors=tuple(s.without_samples() for s in self.sensors))
