@@ -166,3 +166,26 @@ def test_benchmark_results_give_the_comparison(tmp_path):
     assert set(it.tables) == {"sec3_3_benchmark", "sec3_3_accuracy"}
     it.figures["sec3_3_benchmark.png"](tmp_path / "b.png")
     assert (tmp_path / "b.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_bad_physics_is_bad_usage(tmp_path):
+    res = CliRunner().invoke(main, ["reproduce", "paper", "--out", str(tmp_path / "a"), "--physics", "v3"])
+    assert res.exit_code == 2 and "Traceback" not in res.output and not (tmp_path / "a").exists()
+    from classify.reproduce.paper import settings_for
+    from frbd_data import FrbdError
+
+    with pytest.raises(FrbdError, match="physics must be one of v1, v2"):
+        settings_for(True, "v3")
+
+
+@pytest.mark.skipif(not HAVE_CWRU, reason=cwru_skip_reason(294, 278) or "CWRU records present")
+def test_physics_v2_puts_the_shaft_line_into_the_outer_race_envelope():
+    """Table 4 with physics v2 (issue 13): the unbalance gives the fr line of the outer-race
+    envelope (>= 6 dB above the local floor, the claim's own threshold), every peak within 7 %."""
+    from classify.reproduce.paper import settings_for, table4
+
+    it = table4(settings_for(True, "v2-kinematic-cage"), CWRU)
+    df = it.tables["table4_peaks"]
+    fr = df[(df.location == "outer") & (df.peak == "fr")].iloc[0]
+    assert fr.frbd_sim_db >= 6.0 and fr.error_pct < 7.0
+    assert it.claims[0].holds, it.claims[0].frbd

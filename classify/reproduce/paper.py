@@ -662,8 +662,8 @@ def speeds(s: Settings) -> Item:
         ""
         if ok
         else "RMS or MAX is not monotonic in speed; probably the entry/exit interference of the L 0.6 mm "
-        "dip (README, Known differences): the pit transit time falls from about 0.41 ms at 1397 rpm to "
-        "0.22 ms at 2597 rpm across the 0.31 ms period of the housing resonance",
+        "dip (docs/physics.md, Known differences): the pit transit time falls from about 0.41 ms at 1397 rpm "
+        "to 0.22 ms at 2597 rpm across the 0.31 ms period of the housing resonance",
     )
 
     def fig(loc: str, num: int) -> Callable[[Path], None]:
@@ -1001,7 +1001,9 @@ def defect_size(s: Settings, cwru_root: Path | None = None) -> Item:
             + ("L 0.8 mm is above 0.4 mm, but " if ends else "")
             + "at L 0.6 mm (H 0.4, r 0.2) the levels dip; the ball's exit from and re-entry into the pit "
             "are two events ~L/v apart that interfere through the housing resonance (~3 kHz) in this lumped "
-            "model without ball inertia (README, Known differences)"
+            "model (docs/physics.md, Known differences); balls with radial mass would not remove it: "
+            "following the arc edge takes m v^2 / (R_b + r) = 0.38 N, under 1 % of the largest ball load; "
+            "the CWRU records do not grow steadily with the fault size either (the Fig. 13c,d claim)"
         ),
     )
     piv = df[df.location != "healthy"].pivot(index="length_mm", columns="location")
