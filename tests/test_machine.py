@@ -279,3 +279,24 @@ def test_two_sensors_at_one_bearing_are_one_bearing():
     assert (d.prediction, d.faulty_bearing) == ("outer", "H")
     ev = evaluate_machines([m])
     assert ev.accuracy == 1.0 and ev.bearing_scores()["false_alarms"] == 0
+
+
+def test_a_trained_classifier_diagnoses_each_bearing_on_its_own_sensor():
+    """A WindowModel-like classifier: each bearing's sensor gets the model's verdict, and the machine's
+    faulty bearing is the one with the largest mean fault probability."""
+
+    class Loud:  # calls a window faulty (outer) when its RMS is large
+        name = "loud"
+        classes_ = np.array(["normal", "outer"])
+
+        def predict_proba(self, w):
+            x = np.asarray(w.X if hasattr(w, "X") else w, dtype=float)
+            rms = np.sqrt((x**2).mean(axis=1))
+            p = 1.0 / (1.0 + np.exp(-(rms - 20.0)))  # m/s^2: DE 49, FE 4.9, BA 1
+            return np.column_stack([1 - p, p])
+
+    s = 3.0
+    m = two_bearing_machine(noise(s, 1) * 50, noise(s, 2) * 5, noise(s, 3), "outer", "DE")
+    d = MachineDiagnoser(Loud()).diagnose(m)
+    assert (d.prediction, d.faulty_bearing) == ("outer", "DE") and d.bearing("FE").verdict == "normal"
+    assert d.bearing("DE").probabilities["outer"] > 0.5 and d.rule == "loud"
