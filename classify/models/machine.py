@@ -42,7 +42,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from classify.models.rules import DECISION_FAMILIES, Diagnosis, EnvelopeRuleClassifier
+from classify.models.rules import Diagnosis, EnvelopeRuleClassifier
 from frbd_data.errors import FrbdError
 from frbd_data.recordings.machine import Machine
 
@@ -415,7 +415,3 @@ class MachineDiagnoser:
             (),
             n_win,
         )
-
-
-#: Families whose comb decides a verdict (for the docs).
-DECIDING = tuple(DECISION_FAMILIES)
