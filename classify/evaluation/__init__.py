@@ -2,6 +2,8 @@
 
 * :mod:`~classify.evaluation.evaluate`: :func:`diagnose_recording` (rules, with evidence),
   :func:`evaluate_recordings` (any classifier over many recordings: accuracy, confusion, groups);
+* :mod:`~classify.evaluation.machines`: :func:`evaluate_machines` (machine level: right bearing and
+  fault, per bearing, false alarms on healthy bearings);
 * :mod:`~classify.evaluation.benchmark`: ``frbd benchmark`` (sim->real, leak-free real->real
   splits, noise robustness, model-variant ablation).
 """
@@ -20,6 +22,7 @@ _EXPORTS = {
             "windows_of",
         )
     },
+    **{name: ".machines" for name in ("MachineEvaluation", "evaluate_machines")},
     "run_benchmark": ".benchmark",
 }
 __all__ = sorted(_EXPORTS)

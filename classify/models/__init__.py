@@ -2,6 +2,8 @@
 
 * :mod:`~classify.models.rules`: the interpretable rule-based diagnoser
   (:class:`EnvelopeRuleClassifier`, a scikit-learn classifier of raw windows);
+* :mod:`~classify.models.machine`: machine-level diagnosis (:class:`MachineDiagnoser`: which
+  bearing of a machine is faulty, from all its sensors);
 * :mod:`~classify.models.transformers`: :class:`FeatureExtractor` (windows -> named features);
 * :mod:`~classify.models.classifiers`: the registry (:func:`make_model`), the rules, tree,
   logistic, forest and svm models, and model files (:func:`save_model`, :func:`load_model`);
@@ -27,6 +29,7 @@ _EXPORTS = {
         )
     },
     **{name: ".rules" for name in ("CLASSES", "Diagnosis", "EnvelopeRuleClassifier")},
+    **{name: ".machine" for name in ("MachineDiagnoser", "MachineDiagnosis")},
     "FeatureExtractor": ".transformers",
 }
 __all__ = sorted(_EXPORTS)

@@ -4,6 +4,8 @@
   bearing, unit and label), :class:`Windows` and :func:`segment`;
 * :mod:`~frbd_data.recordings.loaders`: CWRU and MFPT .mat files, generic CSV/NPY/WAV/Parquet
   signals, and :func:`load_recording` that picks the loader;
+* :mod:`~frbd_data.recordings.machine`: :class:`Machine`, every sensor of one acquisition and the
+  bearing each sits at (CWRU files, a build's recordings, one recording);
 * :mod:`~frbd_data.recordings.built`: datasets built by bearing-datasets (and ``frbd sweep``
   folders), opened by name or folder, signals selected with where terms and read one at a time,
   each labelled for the bearing its sensor measures (:func:`open_built`).
@@ -29,6 +31,10 @@ _EXPORTS = {
             "load_mfpt_dir",
             "load_recording",
         )
+    },
+    **{
+        name: ".machine"
+        for name in ("Machine", "load_cwru_machine", "load_cwru_machines", "machine_of", "machines_of_built")
     },
     **{
         name: ".built"
