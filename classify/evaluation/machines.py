@@ -299,7 +299,9 @@ def machine_groups(table: pd.DataFrame, bearings: pd.DataFrame) -> pd.DataFrame:
             sub = b[mask]
             if len(sub):
                 rows.append(_group(name, sub))
-    return pd.DataFrame(rows, columns=["group", "n", "correct", "accuracy", "false_alarms"])
+    out = pd.DataFrame(rows, columns=["group", "n", "correct", "accuracy", "false_alarms"])
+    out["false_alarms"] = out["false_alarms"].astype(object)  # an int for the bearing rows, else None
+    return out
 
 
 def evaluate_machines(
