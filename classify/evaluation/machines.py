@@ -299,9 +299,8 @@ def machine_groups(table: pd.DataFrame, bearings: pd.DataFrame) -> pd.DataFrame:
             sub = b[mask]
             if len(sub):
                 rows.append(_group(name, sub))
-    out = pd.DataFrame(rows, columns=["group", "n", "correct", "accuracy", "false_alarms"])
-    out["false_alarms"] = out["false_alarms"].astype(object)  # an int for the bearing rows, else None
-    return out
+    # object columns: false_alarms an int for the bearing rows and None for the machine rows
+    return pd.DataFrame(rows, columns=["group", "n", "correct", "accuracy", "false_alarms"], dtype=object)
 
 
 def evaluate_machines(
