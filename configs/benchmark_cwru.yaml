@@ -1,55 +1,88 @@
-# The benchmark of issue 5 on the CWRU drive-end records: every classifier trained on simulations
-# only (sim_to_real) and on real recordings without leakage (fault_size_split, load_split,
-# recording_split), the sim-trained ones under added white noise (noise_snr_<dB>), and the
-# feature models trained on the paper's four model variants (ablation_<races>_<lubrication>).
-#   frbd benchmark configs/benchmark_cwru.yaml --report out/benchmark            # ~15 min, 2 cores
-#   frbd benchmark configs/benchmark_cwru.yaml --report out/quick --quick        # < 90 s
+# The benchmark of issues 5 and 12 on the CWRU records: every classifier trained on simulations
+# only (sim_to_real, per target: drive end and fan end), the same models adapted to the target's
+# unlabelled windows (sim_to_real_da), trained on real recordings without leakage
+# (fault_size_split, load_split, recording_split), the sim-trained ones under added white noise
+# (noise_snr_<dB>), and the feature models trained on the paper's four model variants
+# (ablation_<races>_<lubrication>); every trained number is a mean ± std over `seeds`.
+#   nice frbd benchmark configs/benchmark_cwru.yaml --report out/benchmark      # <= 30 min, 2 cores
+#   frbd benchmark configs/benchmark_cwru.yaml --report out/quick --quick        # < 60 s
 # Paths are relative to this file's folder. The simulated corpora are cached in REPORT/sims
 # (or `cache:`) and reused on a rerun when the config, the frbd code and the checksums match.
-# No real data trains any sim_to_real model: the calibration reads only the healthy 97.mat.
+# No real fault data trains or tunes any sim_to_real model: the calibrations read only the first
+# half of the healthy 97.mat, whose second half is the normal test record.
 name: benchmark_cwru
 description: >-
-  CWRU drive-end 6205-2RS at 12 kHz: 60 fault records (0.007-0.028 in, loads 0-3 hp) and the
-  normal record 97.mat resampled from 48 kHz; 1 s windows.
+  CWRU at 12 kHz: the drive-end 6205-2RS (60 fault records, 0.007-0.028 in, loads 0-3 hp) and the
+  fan-end 6203-2RS (25 fault records), each with the second half of the normal record 97.mat
+  (its own channel) resampled from 48 kHz; 1 s windows.
 dataset: cwru
 root: ../../shared/data/cwru       # = ../shared/data/cwru from the repository root; --data overrides
-records: null                      # null: the 60 drive-end 12 kHz fault records + the normal record(s)
+records: null                      # null: each target's 12 kHz fault records + the normal record
 window_s: 1.0
 resample_hz: 12000
 seed: 0
+seeds: [0, 1, 2, 3, 4]             # corpus seed and training seed of every trained result (mean ± std)
+normal_part: [0.5, 1.0]            # 97.mat: the second half is tested; its first half calibrated the corpora
 classifiers:                       # name: parameters (classify.models defaults otherwise)
   rules: {}
   tree: {}
   logistic: {}
   forest: {n_estimators: 200}
   svm: {}
-  cnn_raw: {max_epochs: 12, patience: 3}
-  cnn_envelope: {max_epochs: 12, patience: 3}
-sim_to_real:
-  config: cwru_rig.yaml              # cwru_like + wave-spring axial preload + ball spin slip
-  calibration: cwru_calibration.yaml # `frbd calibrate 97.mat --target-fs 12000`: the healthy record only
-  set: {}                            # sweep overrides, as `frbd sweep --set`: {path: value}
-  uncalibrated: [tree, logistic, forest, svm]   # also trained on cwru_rig without the calibration
-ablation:                          # the corpus of sim_to_real (same calibration and set) in each variant
+  cnn_raw: {max_epochs: 12, patience: 3, augment: true}
+  cnn_envelope: {max_epochs: 12, patience: 3, augment: true}
+# Two targets, neither tuned on the other: the drive end (6205-2RS, 60 fault records) and the fan
+# end (6203-2RS, the paper's bearing, 25 fault records), each with its own transfer path
+# calibrated on the first half of the healthy 97.mat (`frbd calibrate 97.mat --channel DE|FE
+# --target-fs 12000 --part 0 0.5 --randomise`) and the same domain-randomised corpus
+# (configs/cwru_dr.yaml: every range and its reason is written there). The first target is
+# primary: the real-to-real splits, the noise, the uncalibrated comparison and the ablation run on it.
+targets:
+  cwru_de:
+    fault_end: DE
+    channel: auto                  # DE of every record
+    sim_to_real:
+      config: cwru_dr.yaml
+      calibration: cwru_dr_calibration_de.yaml
+      set: {}
+      uncalibrated: [tree, logistic, forest, svm]   # also trained on cwru_dr without the calibration,
+      uncalibrated_set: {sweep.0.samples: 50, sweep.1.samples: 50, sweep.2.samples: 50, sweep.3.samples: 50}
+  cwru_fe:
+    fault_end: FE
+    channel: FE                    # the fan-end accelerometer of every record, 97.mat's too
+    sim_to_real:
+      config: cwru_dr.yaml
+      calibration: cwru_dr_calibration_fe.yaml
+      set: {bearing: 6203-2RS}
+      uncalibrated: []
+da:                                # sim_to_real_da: the models adapted to the target's unlabelled windows
+  classifiers: [tree, logistic, forest, svm, cnn_raw, cnn_envelope]
+ablation:                          # the primary target's corpus in each variant, 40 signals per class
+  set: {sweep.0.samples: 40, sweep.1.samples: 40, sweep.2.samples: 40, sweep.3.samples: 40}
   variants: [rigid_dry, rigid_grease, flexible_dry, flexible_grease]
   classifiers: [tree, logistic, forest, svm]
-splits:
+splits:                            # real -> real on the primary target, every seed
   fault_size: {sizes_mm: null}     # leave one size out; null: every size (0.1778, 0.3556, 0.5334, 0.7112)
-  load: {train_loads_hp: [0, 1], test_loads_hp: [2, 3]}
-  recording: {folds: 4}            # stratified grouped k-fold over bearing_id
+  # the CNNs only on the fault-size split (the issue's neural target), to keep the 30-minute budget
+  load: {train_loads_hp: [0, 1], test_loads_hp: [2, 3], classifiers: [rules, tree, logistic, forest, svm]}
+  recording: {folds: 4, classifiers: [rules, tree, logistic, forest, svm]}   # grouped k-fold over bearing_id
 noise:
   snr_db: [10, 5, 0, -5]
   seed: 0
 cache: null                        # null: REPORT/sims
 workers: null                      # simulation processes (null: all cores)
-quick:                             # --quick: what changes (must finish in < 90 s)
+quick:                             # --quick: what changes (must finish in < 60 s)
   # IR, ball and OR@6 at 0.007, 0.014 and 0.021 in, loads 1 and 2 hp, and the normal record
   records: [97, 106, 107, 119, 120, 131, 132, 170, 171, 186, 187, 198, 199, 210, 211, 223, 224, 235, 236]
-  max_duration_s: 5                # seconds of each record (97.mat has 5 s)
+  target_records: {cwru_fe: [97, 279, 283, 291, 295, 299, 302, 309]}   # fan end: IR, ball, OR@6/3/12
+  seeds: [0, 1]
+  max_duration_s: 5                # seconds of each record (97.mat has 5 s; its second half: 2.5 s)
   set: {replicates: 1, sweep.0.samples: 6, sweep.1.samples: 6, sweep.2.samples: 6, sweep.3.samples: 6}
   classifiers:
     forest: {n_estimators: 30}
     cnn_raw: {max_epochs: 1}
     cnn_envelope: {max_epochs: 1}
   recording_folds: 3
-  snr_db: [10, 5, 0, -5]
+  snr_db: [10, -5]
+  ablation_variants: [rigid_dry, flexible_grease]
+  split_classifiers: [rules, tree, logistic, forest, svm]   # the CNNs' real splits only in the full run

@@ -33,17 +33,20 @@ from frbd_data.recordings.recording import Recording, Windows
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "configs" / "benchmark_cwru.yaml"
-QUICK_RECORDS = yaml.safe_load(CONFIG.read_text())["quick"]["records"]
-needs_quick = needs_cwru(*QUICK_RECORDS)  # the quick run's 19 records must be in the CWRU folder
+QUICK = yaml.safe_load(CONFIG.read_text())["quick"]
+QUICK_RECORDS = QUICK["records"]
+QUICK_FE_RECORDS = QUICK["target_records"]["cwru_fe"]
+QUICK_SEEDS = QUICK["seeds"]
+# the quick run's records (drive end and fan end) must be in the CWRU folder
+needs_quick = needs_cwru(*sorted(set(QUICK_RECORDS) | set(QUICK_FE_RECORDS)))
 FEATURE_MODELS = ("tree", "logistic", "forest", "svm")
-SCENARIOS = {
-    "sim_to_real",
-    "sim_to_real_uncalibrated",
-    "fault_size_split",
-    "load_split",
-    "recording_split",
-    *(f"noise_snr_{s}" for s in (10, 5, 0, -5)),
-    *(f"ablation_{v}" for v in ("rigid_dry", "rigid_grease", "flexible_dry", "flexible_grease")),
+TARGETS = ("cwru_de", "cwru_fe")
+SCENARIOS = {  # (scenario, target) of the quick run
+    *((s, t) for s in ("sim_to_real", "sim_to_real_da") for t in TARGETS),
+    ("sim_to_real_uncalibrated", "cwru_de"),
+    *((s, "cwru_de") for s in ("fault_size_split", "load_split", "recording_split")),
+    *((f"noise_snr_{s:g}", "cwru_de") for s in QUICK["snr_db"]),
+    *((f"ablation_{v}", "cwru_de") for v in QUICK["ablation_variants"]),
 }
 
 
@@ -64,7 +67,7 @@ def assert_one_line_error(args, match: str):
 # ---- the quick run on CWRU (once for the module) ---------------------------------------------
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
-    reason = cwru_skip_reason(*QUICK_RECORDS)
+    reason = cwru_skip_reason(*sorted(set(QUICK_RECORDS) | set(QUICK_FE_RECORDS)))
     if reason:
         pytest.skip(reason)
     out = tmp_path_factory.mktemp("bench") / "report"
@@ -77,98 +80,146 @@ def quick(tmp_path_factory):
 def test_quick_results_schema(quick):
     out, res, stdout = quick
     rows = res["results"]
-    assert {r["scenario"] for r in rows} == SCENARIOS
+    assert {(r["scenario"], r["target"]) for r in rows} == SCENARIOS
+    assert res["seeds"] == QUICK_SEEDS
     clfs = {r["classifier"] for r in rows}
     assert {"rules", "tree", "logistic", "forest", "svm"} <= clfs
-    quick_records = QUICK_RECORDS
+    n_records = {"cwru_de": len(QUICK_RECORDS), "cwru_fe": len(QUICK_FE_RECORDS)}
     for r in rows:
         for key in (
             "scenario",
+            "target",
             "classifier",
+            "seeds",
             "accuracy",
+            "accuracy_mean",
+            "accuracy_std",
+            "accuracy_per_seed",
             "macro_f1",
             "n_test",
             "per_recording",
             "window_accuracy",
         ):
             assert key in r, (key, r["scenario"], r["classifier"])
+        assert r["seeds"] == QUICK_SEEDS and len(r["accuracy_per_seed"]) == len(QUICK_SEEDS)
+        # accuracy is the mean over the seeds, std the sample standard deviation
+        assert math.isclose(r["accuracy"], float(np.mean(r["accuracy_per_seed"])))
+        assert r["accuracy"] == r["accuracy_mean"]
+        assert math.isclose(r["accuracy_std"], float(np.std(r["accuracy_per_seed"], ddof=1)), abs_tol=1e-12)
+        assert r["accuracy_min"] == min(r["accuracy_per_seed"])
         assert r["n_test"] == len(r["per_recording"]) > 0
+        # the per-recording table is the first seed's: its accuracy and macro-F1
         truth = [p["truth"] for p in r["per_recording"]]
         pred = [p["prediction"] for p in r["per_recording"]]
-        assert math.isclose(r["accuracy"], float(np.mean(np.equal(truth, pred))))
+        assert r["detail_seed"] == QUICK_SEEDS[0]
+        assert math.isclose(r["accuracy_per_seed"][0], float(np.mean(np.equal(truth, pred))))
+        assert r["n_correct_per_seed"][0] == int(np.sum(np.equal(truth, pred)))
         # macro-F1 over the classes of the test recordings (a class never predicted scores 0)
         f1 = f1_score(truth, pred, labels=sorted(set(truth)), average="macro", zero_division=0)
-        assert math.isclose(r["macro_f1"], f1, rel_tol=1e-9), (r["scenario"], r["classifier"])
+        assert math.isclose(r["macro_f1_per_seed"][0], f1, rel_tol=1e-9), (r["scenario"], r["classifier"])
         assert all({"file", "truth", "prediction"} <= set(p) for p in r["per_recording"])
         assert int(np.sum(r["confusion_matrix"])) == r["n_test"]
         if r["scenario"] in REAL_SPLITS:
             # each fault recording is tested exactly once, the normal one never
             files = [p["file"] for p in r["per_recording"]]
-            assert len(files) == len(set(files)) == len(quick_records) - 1
+            assert len(files) == len(set(files)) == len(QUICK_RECORDS) - 1
             assert "97.mat" not in files
         else:
-            assert r["n_test"] == len(quick_records)
+            assert r["n_test"] == n_records[r["target"]]
+        if r["classifier"] == "rules":  # nothing trained: the same for every seed
+            assert len(set(r["accuracy_per_seed"])) == 1 and r["accuracy_std"] == 0
     # the rules need no training: the same verdicts in every clean scenario
     rules = {
         r["scenario"]: {p["file"]: p["prediction"] for p in r["per_recording"]}
         for r in rows
-        if r["classifier"] == "rules"
+        if r["classifier"] == "rules" and r["target"] == "cwru_de"
     }
     for scen in REAL_SPLITS:
         assert all(rules["sim_to_real"][f] == p for f, p in rules[scen].items())
-    assert "accuracy / macro-F1" in stdout and "sim_to_real" in stdout
+    assert "mean ± std" in stdout and "sim_to_real [cwru_fe]" in stdout
     # the CWRU reporting groups of evaluation.reporting_groups, e.g. the drive-end 12 kHz fault records
-    s2r = next(r for r in rows if r["scenario"] == "sim_to_real" and r["classifier"] == "rules")
+    s2r = next(
+        r for r in rows if r["scenario"] == "sim_to_real" and r["classifier"] == "rules" and r["target"] == "cwru_de"
+    )
     de12 = next(g for g in s2r["groups"] if g["group"].startswith("DE 12 kHz all fault records"))
-    assert de12["n"] == len(quick_records) - 1
+    assert de12["n"] == len(QUICK_RECORDS) - 1
     assert de12["correct"] == sum(p["correct"] for p in s2r["per_recording"] if p["truth"] != "normal")
 
 
-# Measured with `frbd benchmark configs/benchmark_cwru.yaml --quick` on the 19 quick records (twice,
-# identical results.json): correct recordings per scenario and classifier.
-#                   sim_to_real  uncalibrated  snr 10  snr 5  snr 0  snr -5  real splits (of 18)
-#   rules              13/19          -          13      13     10      6       12 (each split)
-#   tree               13/19        13/19        10       8      7      6
-#   logistic           11/19         8/19         9       9      6      1
-#   forest             12/19        11/19        12      12     11      3
-#   svm                10/19         9/19         9       9      5      1
+@needs_quick
+def test_quick_targets_normal_half_and_da(quick):
+    """Both targets (drive end 6205, fan end 6203 on the FE channel); the normal record tested on
+    the second half of 97.mat only; sim_to_real_da says the target windows were seen unlabelled."""
+    _, res, _ = quick
+    assert res["targets"]["cwru_de"]["primary"] and not res["targets"]["cwru_fe"]["primary"]
+    recs = {(r["target"], r["file"]): r for r in res["records"]}
+    assert {f for t, f in recs if t == "cwru_fe"} == {f"{n}.mat" for n in QUICK_FE_RECORDS}
+    assert recs["cwru_fe", "97.mat"]["recording_id"] == "cwru/97/FE"
+    assert recs["cwru_de", "97.mat"]["recording_id"] == "cwru/97/DE"
+    assert all(r["bearing_id"].startswith("cwru/FE/") for (t, f), r in recs.items() if t == "cwru_fe" and f != "97.mat")
+    # 97.mat has 243,938 samples at 48 kHz (5.08 s): its second half gives two 1 s windows
+    assert res["normal_part"] == [0.5, 1.0]
+    assert recs["cwru_de", "97.mat"]["n_windows"] == recs["cwru_fe", "97.mat"]["n_windows"] == 2
+    assert any("second half" in n for n in res["notes"])
+    assert any("unlabelled" in n for n in res["notes"])
+    da = [r for r in res["results"] if r["scenario"] == "sim_to_real_da"]
+    assert {r["classifier"] for r in da} >= set(FEATURE_MODELS)
+    for r in da:
+        n_windows = sum(x["n_windows"] for x in res["records"] if x["target"] == r["target"])
+        assert r["n_target_windows_unlabelled"] == n_windows
+    # the corpora: one per target and seed, each seeded differently
+    names = set(res["corpora"])
+    assert {f"sim_to_real_{t}_s{s}" for t in TARGETS for s in QUICK_SEEDS} <= names
+    shas = {res["corpora"][f"sim_to_real_cwru_de_s{s}"]["config_sha256"] for s in QUICK_SEEDS}
+    assert len(shas) == len(QUICK_SEEDS)
+    assert any(n.startswith("ablation (mean ± std over seeds") for n in res["notes"])
+
+
+# Measured with `frbd benchmark configs/benchmark_cwru.yaml --quick` (19 drive-end and 8 fan-end
+# records, seeds 0 and 1): correct recordings per scenario and classifier, per seed.
+#                   sim_to_real  uncalibrated  snr 10   snr -5   real splits (of 18)   fan end (of 8)
+#   rules             13, 13          -        13, 13    6, 6      12 (each split)         6, 6
+#   tree              13, 11       13, 11      13, 11    4, 6
+#   logistic          12, 12       11, 10      12, 10    4, 4
+#   forest            11, 13       11, 11      11, 13    5, 7
+#   svm               11, 10        9, 11      11,  9    5, 1
 # The rules learn nothing and their noise is seeded: exact. The sim-trained feature models are
 # deterministic too (seeded), but a change of the simulator or of the calibration moves them: at
-# least the measured number minus 2 recordings.
+# least the measured number minus 2 recordings over the two seeds.
 RULES_CORRECT = {
-    "sim_to_real": 13,
-    "noise_snr_10": 13,
-    "noise_snr_5": 13,
-    "noise_snr_0": 10,
-    "noise_snr_-5": 6,
-    **dict.fromkeys(REAL_SPLITS, 12),
+    ("sim_to_real", "cwru_de"): 13,
+    ("noise_snr_10", "cwru_de"): 13,
+    ("noise_snr_-5", "cwru_de"): 6,
+    ("sim_to_real", "cwru_fe"): 6,
+    **{(s, "cwru_de"): 12 for s in REAL_SPLITS},
 }
-FEATURE_SIM_TO_REAL_CORRECT = {"tree": 13, "logistic": 11, "forest": 12, "svm": 10}
-NOISE_ORDER = ("sim_to_real", "noise_snr_10", "noise_snr_5", "noise_snr_0", "noise_snr_-5")
+FEATURE_SIM_TO_REAL_CORRECT = {"tree": 24, "logistic": 24, "forest": 24, "svm": 21}  # both seeds
+NOISE_ORDER = ("sim_to_real", "noise_snr_10", "noise_snr_-5")
 
 
 def _correct(r) -> int:
-    return sum(p["prediction"] == p["truth"] for p in r["per_recording"])
+    """Correct recordings summed over the seeds."""
+    return int(sum(r["n_correct_per_seed"]))
 
 
 @needs_quick
 def test_quick_results_are_the_measured_ones(quick):
     _, res, _ = quick
-    by = {(r["scenario"], r["classifier"]): r for r in res["results"]}
-    for scen, n in RULES_CORRECT.items():
-        assert _correct(by[scen, "rules"]) == n, scen
+    by = {(r["scenario"], r["target"], r["classifier"]): r for r in res["results"]}
+    for (scen, target), n in RULES_CORRECT.items():
+        assert by[scen, target, "rules"]["n_correct_per_seed"] == [n] * len(QUICK_SEEDS), (scen, target)
     for clf, n in FEATURE_SIM_TO_REAL_CORRECT.items():
-        assert _correct(by["sim_to_real", clf]) >= n - 2, clf
-    # the calibration helps the feature models as a whole (measured 46 against 41 of 4 x 19)
-    calibrated = sum(_correct(by["sim_to_real", c]) for c in FEATURE_MODELS)
-    uncalibrated = sum(_correct(by["sim_to_real_uncalibrated", c]) for c in FEATURE_MODELS)
+        assert _correct(by["sim_to_real", "cwru_de", clf]) >= n - 2, clf
+    # the calibration helps the feature models as a whole (measured 93 against 87 of 4 x 2 x 19)
+    calibrated = sum(_correct(by["sim_to_real", "cwru_de", c]) for c in FEATURE_MODELS)
+    uncalibrated = sum(_correct(by["sim_to_real_uncalibrated", "cwru_de", c]) for c in FEATURE_MODELS)
     assert calibrated > uncalibrated, (calibrated, uncalibrated)
-    # more noise, fewer right: summed over the rules and the feature models (measured 59, 53, 51,
-    # 39, 17), and every one of them below its clean score at -5 dB
-    totals = [sum(_correct(by[s, c]) for c in ("rules", *FEATURE_MODELS)) for s in NOISE_ORDER]
+    # more noise, fewer right: summed over the rules and the feature models (measured 119, 116, 48),
+    # and every one of them below its clean score at -5 dB
+    totals = [sum(_correct(by[s, "cwru_de", c]) for c in ("rules", *FEATURE_MODELS)) for s in NOISE_ORDER]
     assert totals == sorted(totals, reverse=True) and totals[-1] < totals[0] / 2, totals
     for c in ("rules", *FEATURE_MODELS):
-        assert _correct(by["noise_snr_-5", c]) < _correct(by["sim_to_real", c]), c
+        assert _correct(by["noise_snr_-5", "cwru_de", c]) < _correct(by["sim_to_real", "cwru_de", c]), c
 
 
 @needs_quick
@@ -178,12 +229,23 @@ def test_quick_rules_are_the_rules_of_frbd_evaluate(quick):
 
     _, res, _ = quick
     cfg, _, _ = load_benchmark_config(CONFIG)
-    recs = load_real(CWRU, cfg.quick.records, resample_hz=12_000, max_duration_s=5, progress=False)
+    recs = load_real(
+        CWRU,
+        cfg.quick.records,
+        resample_hz=12_000,
+        max_duration_s=cfg.quick.max_duration_s,
+        progress=False,
+        normal_part=tuple(cfg.normal_part),
+    )
     lib = {
         r["file"]: r["prediction"]
         for r in evaluate_recordings(recs, window_s=cfg.window_s).to_dict()["per_recording"]
     }
-    s2r = next(r for r in res["results"] if r["scenario"] == "sim_to_real" and r["classifier"] == "rules")
+    s2r = next(
+        r
+        for r in res["results"]
+        if r["scenario"] == "sim_to_real" and r["classifier"] == "rules" and r["target"] == "cwru_de"
+    )
     assert {p["file"]: p["prediction"] for p in s2r["per_recording"]} == lib
 
 
@@ -191,21 +253,29 @@ def test_quick_rules_are_the_rules_of_frbd_evaluate(quick):
 def test_quick_report_files(quick):
     out, res, _ = quick
     text = (out / "report.md").read_text()
-    assert "## Summary: accuracy / macro-F1 per recording" in text
-    for scen in SCENARIOS:
-        assert f"## {scen}" in text
+    assert "## Summary: accuracy per recording, mean ± std over seeds" in text
+    assert "## Per seed (accuracy)" in text
+    for scen, target in SCENARIOS:
+        assert f"## {scen} ({target})" in text
     assert "| file | truth |" in text and "97.mat" in text
+    from classify.evaluation.benchmark import confusion_name
+
     for r in res["results"]:
-        png = out / "confusion" / f"{r['scenario']}__{r['classifier']}.png"
+        png = out / "confusion" / confusion_name(r)
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
-    assert (out / "models" / "sim_to_real_tree.skops").is_file()
+    # one sim_to_real model file per target and classifier (the first seed's), and the DA models
+    for t in TARGETS:
+        assert (out / "models" / f"sim_to_real_{t}_tree.skops").is_file()
+        assert (out / "models" / f"sim_to_real_da_{t}_forest.skops").is_file()
+        if any(r["classifier"] == "cnn_raw" for r in res["results"]):
+            assert (out / "models" / f"sim_to_real_{t}_cnn_raw.safetensors").is_file()
+    assert not list((out / "models").glob("*.joblib"))
     assert (out / "summary.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    # the uncalibrated comparison trains the feature models only, on a corpus of its own
+    # the uncalibrated comparison trains the feature models only, on corpora of their own
     unc = {r["classifier"] for r in res["results"] if r["scenario"] == "sim_to_real_uncalibrated"}
     assert unc == {"tree", "logistic", "forest", "svm"}
-    corpora = res["corpora"]
-    names = {c["name"]: c for c in (corpora.values() if isinstance(corpora, dict) else corpora)}
-    assert names["sim_to_real"]["config_sha256"] != names["sim_to_real_uncalibrated"]["config_sha256"]
+    names = res["corpora"]
+    assert names["sim_to_real_cwru_de_s0"]["config_sha256"] != names["sim_to_real_uncalibrated_s0"]["config_sha256"]
 
 
 @needs_quick
@@ -229,7 +299,10 @@ def test_quick_splits_do_not_leak(quick):
     cfg, _, _ = load_benchmark_config(CONFIG)
     from classify.features.windowing import recording_windows
 
-    recs = load_real(CWRU, cfg.quick.records, resample_hz=12_000, max_duration_s=5, progress=False)
+    # the splits train on the whole normal record (it is never tested there)
+    recs = load_real(
+        CWRU, cfg.quick.records, resample_hz=12_000, max_duration_s=cfg.quick.max_duration_s, progress=False
+    )
     w = recording_windows(recs, 1.0)
     kw = {
         "load_split": {"train_loads_hp": [0, 1], "test_loads_hp": [2, 3]},
@@ -263,6 +336,28 @@ def test_default_records_are_the_de_12k_faults_and_normal():
     assert sorted(per_bearing) == sorted(expected)
 
 
+@needs_cwru()
+def test_fan_end_target_is_the_25_fe_records_and_97_on_its_fe_channel():
+    cfg, _, _ = load_benchmark_config(CONFIG)
+    t = cfg.targets["cwru_fe"]
+    recs = load_real(
+        CWRU, None, resample_hz=12_000, max_duration_s=0.1, progress=False, fault_end=t.fault_end, channel=t.channel
+    )
+    faults = [r for r in recs if r.fault_type != "normal"]
+    fe12 = cwru_select(fault_end="FE", fs_hz=12_000.0, element=lambda e: e != "normal")
+    assert sorted(r.extra["file_number"] for r in faults) == sorted(fe12["number"])  # the 25
+    assert {r.bearing.name for r in recs} == {"6203-2RS"}
+    assert [r.recording_id for r in recs if r.fault_type == "normal"] == ["cwru/97/FE"]
+
+
+@needs_cwru(97)
+def test_normal_part_keeps_that_part_of_the_normal_record_only():
+    whole = load_real(CWRU, [97], resample_hz=12_000, max_duration_s=None, progress=False)[0]
+    half = load_real(CWRU, [97], resample_hz=12_000, max_duration_s=None, progress=False, normal_part=(0.5, 1.0))[0]
+    assert half.extra["part"] == [0.5, 1.0]
+    assert abs(half.n_samples - whole.n_samples / 2) <= 2
+
+
 @needs_cwru(105, 130, 118)
 def test_evaluate_accepts_the_benchmark_model_file(quick, tmp_path):
     out, _, _ = quick
@@ -271,7 +366,7 @@ def test_evaluate_accepts_the_benchmark_model_file(quick, tmp_path):
     for n in (105, 130, 118):
         shutil.copy(CWRU / f"{n}.mat", root / f"{n}.mat")
     code, stdout, stderr = run(
-        ["evaluate", "cwru", root, "--classifier", out / "models" / "sim_to_real_logistic.skops", "--json"]
+        ["evaluate", "cwru", root, "--classifier", out / "models" / "sim_to_real_cwru_de_logistic.skops", "--json"]
     )
     assert code == 0, stderr
     d = json.loads(stdout)
@@ -381,9 +476,10 @@ def test_white_noise_snr_per_window_and_seeded():
 def write_config(tmp_path, **changes) -> Path:
     data = yaml.safe_load(CONFIG.read_text())
     data["root"] = str(CWRU)
-    data["sim_to_real"]["config"] = str(REPO / "configs" / "cwru_like.yaml")
-    if data["sim_to_real"].get("calibration"):
-        data["sim_to_real"]["calibration"] = str(REPO / "configs" / data["sim_to_real"]["calibration"])
+    for t in data["targets"].values():
+        t["sim_to_real"]["config"] = str(REPO / "configs" / "cwru_like.yaml")
+        if t["sim_to_real"].get("calibration"):
+            t["sim_to_real"]["calibration"] = str(REPO / "configs" / t["sim_to_real"]["calibration"])
     for k, v in changes.items():
         if v is None:
             data.pop(k, None)
@@ -398,6 +494,10 @@ def test_unknown_key_is_one_line_with_close_match(tmp_path):
     p = write_config(tmp_path, sim_to_rael={"config": "x.yaml"})
     line = assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "unknown key sim_to_rael")
     assert "sim_to_real" in line
+    p = write_config(tmp_path, targets={"cwru_de": {"fault_end": "DE", "sim_to_real": {"config": "x.yaml"}, "chanel": "DE"}})
+    assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "unknown key targets.cwru_de.chanel")
+    p = write_config(tmp_path, targets=None)
+    assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "sim_to_real: missing")
     p = write_config(tmp_path, splits={"lod": {}})
     assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "did you mean load")
     assert not (tmp_path / "r").exists()
@@ -417,7 +517,10 @@ def test_bad_classifier_and_values_are_one_line(tmp_path):
 
 def test_missing_calibration_fragment_is_one_line(tmp_path):
     data = yaml.safe_load(CONFIG.read_text())
-    data["sim_to_real"] = {"config": str(REPO / "configs" / "cwru_like.yaml"), "calibration": "nowhere.yaml"}
+    data["targets"]["cwru_de"]["sim_to_real"] = {
+        "config": str(REPO / "configs" / "cwru_like.yaml"),
+        "calibration": "nowhere.yaml",
+    }
     data["root"] = str(CWRU)
     p = tmp_path / "bench.yaml"
     p.write_text(yaml.safe_dump(data))

@@ -17,25 +17,24 @@ from frbd_data.cli import echo_json
 
 
 def _summary_lines(out: dict) -> list[str]:
+    from classify.evaluation.benchmark import _row_label, mean_std
+
     res = out["results"]
-    scenarios = list(dict.fromkeys(r["scenario"] for r in res))
+    rows = list(dict.fromkeys(_row_label(r) for r in res))
     clfs = list(dict.fromkeys(r["classifier"] for r in res))
-    by = {(r["scenario"], r["classifier"]): r for r in res}
-    w = max(len(s) for s in scenarios)
+    by = {(_row_label(r), r["classifier"]): r for r in res}
+    w = max(len(s) for s in rows)
     cw = max(13, *(len(c) for c in clfs))
+    seeds = out.get("seeds") or []
     lines = [
-        "accuracy / macro-F1 per recording",
-        f"{'scenario':{w}s} " + " ".join(f"{c:>{cw}s}" for c in clfs),
+        f"accuracy per recording, mean ± std over seeds {', '.join(map(str, seeds))}",
+        f"{'scenario [target]':{w}s} " + " ".join(f"{c:>{cw}s}" for c in clfs),
     ]
-    for s in scenarios:
+    for s in rows:
         cells = []
         for c in clfs:
             r = by.get((s, c))
-            if r is None or r["accuracy"] is None:
-                cells.append(f"{'':>{cw}s}")
-            else:
-                f1 = "-" if r["macro_f1"] is None else f"{r['macro_f1']:.3f}"
-                cells.append(f"{r['accuracy']:.3f} / {f1}".rjust(cw))
+            cells.append(f"{'':>{cw}s}" if r is None or r["accuracy"] is None else mean_std(r).rjust(cw))
         lines.append(f"{s:{w}s} " + " ".join(cells))
     return lines
 
@@ -71,8 +70,10 @@ def _summary_lines(out: dict) -> list[str]:
     "skipping and listing it.",
 )
 def benchmark(config, report_dir, quick, data_root, classifiers, overwrite, as_json, fail_fast):
-    """Benchmark every classifier of CONFIG: sim->real, leak-free real->real splits (fault size,
-    load, recording), noise robustness and the model-variant ablation.
+    """Benchmark every classifier of CONFIG: sim->real per target (with and without unsupervised
+    domain adaptation), leak-free real->real splits (fault size, load, recording), noise
+    robustness and the model-variant ablation; every trained result is a mean ± std over the
+    config's seeds.
 
     Simulated corpora are generated with frbd sweep into REPORT/sims (reused on a rerun);
     the report gives accuracy and macro-F1 per scenario and classifier, per class and per

@@ -97,6 +97,11 @@ _TORCH_NAMES = ("cnn_raw", "cnn_envelope")
 
 SPLIT_NOTES = {
     "sim_to_real": "trained on the simulated corpus only (no real data), tested on every real recording.",
+    "sim_to_real_da": (
+        "the sim_to_real models adapted, without labels, to the target: every window of the tested "
+        "recordings was seen unlabelled before the test (feature standardisation on the target for the "
+        "feature models, AdaBN batch-norm statistics for the CNNs); no test label is used."
+    ),
     "sim_to_real_uncalibrated": (
         "as sim_to_real, on the same sweep simulated without the calibration fragment (the model's "
         "default transfer path and noise): what the calibration is worth."
@@ -147,6 +152,9 @@ class CorpusConfig(_Strict):
         description="with a calibration: these classifiers are also trained on the same corpus "
         "without it (scenario sim_to_real_uncalibrated); [] to skip",
     )
+    uncalibrated_set: dict[str, Any] = Field(
+        default_factory=dict, description="extra sweep overrides of the uncalibrated corpus (its size)"
+    )
 
 
 class AblationConfig(_Strict):
@@ -164,17 +172,20 @@ class AblationConfig(_Strict):
 
 class FaultSizeSplitConfig(_Strict):
     enabled: bool = True
+    classifiers: list[str] | None = Field(None, description="classifiers of this split (null: all)")
     sizes_mm: list[float] | None = Field(None, description="sizes to use (null: every fault size)")
 
 
 class LoadSplitConfig(_Strict):
     enabled: bool = True
+    classifiers: list[str] | None = Field(None, description="classifiers of this split (null: all)")
     train_loads_hp: list[float] = Field(default_factory=lambda: [0.0, 1.0])
     test_loads_hp: list[float] = Field(default_factory=lambda: [2.0, 3.0])
 
 
 class RecordingSplitConfig(_Strict):
     enabled: bool = True
+    classifiers: list[str] | None = Field(None, description="classifiers of this split (null: all)")
     folds: int = Field(4, ge=2)
 
 
@@ -190,15 +201,41 @@ class NoiseConfig(_Strict):
     seed: int = Field(0, ge=0)
 
 
+class TargetConfig(_Strict):
+    """One real target: the CWRU records of one end (its bearing and accelerometer) and the
+    simulated corpus that stands for it."""
+
+    fault_end: Literal["DE", "FE"] = Field("DE", description="the fault records of this end (12 kHz)")
+    channel: str = Field("auto", description="CWRU channel read from every record (auto: the fault end's)")
+    records: list[int] | None = Field(None, description="file numbers (null: this end's 12 kHz faults + normal)")
+    sim_to_real: CorpusConfig
+
+
+class DAConfig(_Strict):
+    """Scenario ``sim_to_real_da``: the sim_to_real models adapted to the target's unlabelled
+    windows (feature standardisation on the target, AdaBN for the CNNs)."""
+
+    enabled: bool = True
+    classifiers: list[str] = Field(
+        default_factory=lambda: ["tree", "logistic", "forest", "svm", "cnn_raw", "cnn_envelope"]
+    )
+
+
 class QuickConfig(_Strict):
     """What ``--quick`` changes (merged over the main settings)."""
 
     records: list[int] | None = None
+    target_records: dict[str, list[int]] = Field(
+        default_factory=dict, description="records of the other targets under --quick"
+    )
+    seeds: list[int] | None = None
     max_duration_s: float | None = Field(None, gt=0)
     set: dict[str, Any] = Field(default_factory=dict, description="overrides of every corpus")
     classifiers: dict[str, dict[str, Any]] = Field(default_factory=dict, description="parameter overrides")
     recording_folds: int | None = Field(None, ge=2)
     snr_db: list[float] | None = None
+    ablation_variants: list[Literal["rigid_dry", "rigid_grease", "flexible_dry", "flexible_grease"]] | None = None
+    split_classifiers: list[str] | None = Field(None, description="classifiers of the real splits under --quick")
 
 
 class BenchmarkConfig(_Strict):
@@ -213,8 +250,16 @@ class BenchmarkConfig(_Strict):
     window_s: float = Field(1.0, gt=0)
     resample_hz: float = Field(12_000.0, gt=0)
     seed: int = Field(0, ge=0)
+    seeds: list[int] | None = Field(
+        None, description="corpus and training seeds of every trained result (null: [seed])"
+    )
+    normal_part: tuple[float, float] | None = Field(
+        None, description="part of every normal record that is tested, fractions of its length"
+    )
     classifiers: dict[str, dict[str, Any]] = Field(default_factory=lambda: {n: {} for n in CLASSIFIER_NAMES})
-    sim_to_real: CorpusConfig
+    sim_to_real: CorpusConfig | None = None
+    targets: dict[str, TargetConfig] | None = None
+    da: DAConfig = Field(default_factory=DAConfig)
     ablation: AblationConfig = Field(default_factory=AblationConfig)
     splits: SplitsConfig = Field(default_factory=SplitsConfig)
     noise: NoiseConfig = Field(default_factory=NoiseConfig)
@@ -288,6 +333,12 @@ def load_benchmark_config(config) -> tuple[BenchmarkConfig, Path, str]:
         ("classifiers", list(cfg.classifiers)),
         ("ablation.classifiers", cfg.ablation.classifiers),
         ("quick.classifiers", list(cfg.quick.classifiers)),
+        ("da.classifiers", cfg.da.classifiers),
+        ("quick.split_classifiers", cfg.quick.split_classifiers or []),
+        *(
+            (f"splits.{k}.classifiers", getattr(cfg.splits, k).classifiers or [])
+            for k in ("fault_size", "load", "recording")
+        ),
     ):
         for n in names:
             if n not in CLASSIFIER_NAMES:
@@ -297,13 +348,33 @@ def load_benchmark_config(config) -> tuple[BenchmarkConfig, Path, str]:
             raise FrbdError(f"{source}: ablation.classifiers: {n!r} is not a model on the physics features")
     for n, params in cfg.classifiers.items():
         _check_params(source, n, {**params, **cfg.quick.classifiers.get(n, {})})
-    for where, corpus in (("sim_to_real", cfg.sim_to_real), ("ablation", cfg.ablation)):
+    if cfg.targets is None and cfg.sim_to_real is None:
+        raise FrbdError(f"{source}: sim_to_real: missing (required without targets)")
+    if cfg.targets is not None and not cfg.targets:
+        raise FrbdError(f"{source}: targets: give at least one target")
+    for t in cfg.quick.target_records:
+        if t not in targets_of(cfg):
+            raise FrbdError(f"{source}: quick.target_records: unknown target {t!r}")
+    if cfg.normal_part is not None and not (0.0 <= cfg.normal_part[0] < cfg.normal_part[1] <= 1.0):
+        raise FrbdError(f"{source}: normal_part: (start, end) fractions with 0 <= start < end <= 1")
+    for n in cfg.da.classifiers:
+        if n not in CLASSIFIER_NAMES or n == "rules":
+            raise FrbdError(f"{source}: da.classifiers: {n!r} is not a trained classifier")
+    corpora = [(f"targets.{k}.sim_to_real", t.sim_to_real) for k, t in targets_of(cfg).items()]
+    for where, corpus in (*corpora, ("ablation", cfg.ablation)):
         for key in ("config", "calibration"):
             value = getattr(corpus, key)
             if value is not None and not (base / value).is_file():
                 what = "sweep config" if key == "config" else "calibration fragment"
                 raise FrbdError(f"{source}: {where}.{key}: {what} '{base / value}' does not exist")
     return cfg, base, source
+
+
+def targets_of(cfg: BenchmarkConfig) -> dict[str, TargetConfig]:
+    """The targets of a config, the first one primary (``sim_to_real`` alone: target ``cwru_de``)."""
+    if cfg.targets:
+        return dict(cfg.targets)
+    return {"cwru_de": TargetConfig(fault_end="DE", records=cfg.records, sim_to_real=cfg.sim_to_real)}
 
 
 def _check_params(source: str, name: str, params: dict) -> None:
@@ -327,10 +398,10 @@ def _torch_available() -> bool:
 
 # ---- real recordings -----------------------------------------------------------------------
 def _select_cwru(
-    recs: list[Recording | LoadFailure], records: list[int] | None
+    recs: list[Recording | LoadFailure], records: list[int] | None, fault_end: str = "DE"
 ) -> list[Recording | LoadFailure]:
-    """The default selection (normal + drive-end 12 kHz fault records) or ``records``; a file that
-    failed to load is selected by its table labels."""
+    """The default selection (normal + the 12 kHz fault records of ``fault_end``) or ``records``; a
+    file that failed to load is selected by its table labels."""
 
     def info(r):
         if isinstance(r, LoadFailure):
@@ -339,7 +410,9 @@ def _select_cwru(
 
     by_number = {int(r.extra["file_number"]): r for r in recs}
     if records is None:
-        return [r for r in recs if info(r)[0] == "normal" or (info(r)[1] == "DE" and info(r)[2] == 12_000.0)]
+        return [
+            r for r in recs if info(r)[0] == "normal" or (info(r)[1] == fault_end and info(r)[2] == 12_000.0)
+        ]
     missing = [n for n in records if n not in by_number]
     if missing:
         raise FrbdError(
@@ -359,6 +432,9 @@ def load_real(
     window_s: float | None = None,
     fail_fast: bool = True,
     skipped: list[dict] | None = None,
+    fault_end: str = "DE",
+    channel: str = "auto",
+    normal_part: tuple[float, float] | None = None,
 ) -> list[Recording]:
     """The real test recordings: CWRU files under ``root`` (default selection or ``records``),
     resampled to ``resample_hz`` and cut to ``max_duration_s`` when given.
@@ -367,20 +443,34 @@ def load_real(
     ``window_s`` is skipped when ``fail_fast`` is False: ``{"file", "recording_id", "truth",
     "error"}`` is appended to ``skipped``. With ``fail_fast`` the first one raises
     :class:`~frbd_data.recordings.loaders.RecordingFailedError`.
+
+    ``fault_end`` selects the default records (normal + that end's 12 kHz faults), ``channel`` the
+    accelerometer read from each file, and ``normal_part`` (start, end fractions) the part of each
+    normal record kept: ``(0.5, 1)`` tests the second half of 97.mat when its first half calibrated
+    the corpus.
     """
     from classify.features.windowing import recording_windows
     from frbd_data.recordings.loaders import load_cwru_dir
 
-    loaded = load_cwru_dir(root, channel="auto", progress=progress, errors="raise" if fail_fast else "keep")
+    # every file is read, but only a selected one that fails to load counts (with channel FE, the
+    # drive-end-only files have no FE channel and are not selected)
+    loaded = load_cwru_dir(root, channel=channel, progress=progress, errors="keep")
     out = []
-    for r in _select_cwru(loaded, records):
+    for r in _select_cwru(loaded, records, fault_end):
         if isinstance(r, LoadFailure):
+            if fail_fast:
+                raise RecordingFailedError(f"{r.file}: {r.error}", r.source_file)
             if skipped is not None:
                 skipped.append(
                     {"file": r.file, "recording_id": r.recording_id, "truth": r.fault_type, "error": r.error}
                 )
             continue
         try:
+            if normal_part is not None and r.fault_type == "normal":
+                n = r.n_samples
+                a, b = int(round(normal_part[0] * n)), int(round(normal_part[1] * n))
+                extra = {**r.extra, "part": [float(normal_part[0]), float(normal_part[1])]}
+                r = dataclasses.replace(r, signal=r.signal[a:b], extra=extra)
             q = r.resample(resample_hz) if r.fs_hz != resample_hz else r
             if max_duration_s is not None:
                 n = int(round(max_duration_s * q.fs_hz))
@@ -780,13 +870,45 @@ class _FeatureCache:
         return np.vstack([self.rows[k] for k in keys]), list(self.names[pkey])
 
 
+def aggregate_seeds(rows: Sequence[Mapping]) -> dict:
+    """One result from the results of several seeds (same scenario, target and classifier).
+
+    ``accuracy``, ``macro_f1`` and ``window_accuracy`` become the mean over the seeds, with
+    ``<key>_mean``, ``<key>_std`` (sample standard deviation, ddof 1; 0 for one seed),
+    ``<key>_per_seed`` and ``accuracy_min``; ``seeds`` lists the seeds, ``n_correct_per_seed`` the
+    correct recordings of each. The per-recording table, confusion matrix, per-class scores and
+    groups are those of the first seed (``detail_seed``); ``fit_s`` and ``test_s`` are summed.
+    """
+    rows = list(rows)
+    out = {k: v for k, v in rows[0].items() if k != "seed"}
+    seeds = [r["seed"] for r in rows]
+    for key in ("accuracy", "macro_f1", "window_accuracy"):
+        vals = [r.get(key) for r in rows]
+        ok = [float(v) for v in vals if v is not None]
+        mean = float(np.mean(ok)) if ok else None
+        std = float(np.std(ok, ddof=1)) if len(ok) > 1 else (0.0 if ok else None)
+        out[f"{key}_per_seed"] = vals
+        out[f"{key}_mean"] = mean
+        out[f"{key}_std"] = std
+        out[key] = mean
+    acc = [float(r["accuracy"]) for r in rows if r.get("accuracy") is not None]
+    out["accuracy_min"] = min(acc) if acc else None
+    out["n_correct_per_seed"] = [r.get("n_correct") for r in rows]
+    out["seeds"] = seeds
+    out["detail_seed"] = seeds[0]
+    for key in ("fit_s", "test_s"):
+        if key in rows[0]:
+            out[key] = float(sum(float(r.get(key) or 0.0) for r in rows))
+    return out
+
+
 class _Runner:
     def __init__(self, cfg: BenchmarkConfig, base: Path, source: str, report_dir: Path, **kw) -> None:
         self.cfg, self.base, self.source, self.dir = cfg, base, source, report_dir
         self.quick: bool = kw["quick"]
         self.progress: bool = kw["progress"]
         self.overwrite: bool = kw["overwrite"]
-        self.results: list[dict] = []
+        self.seed_rows: dict[tuple[str, str, str], list[dict]] = {}
         self.notes: list[str] = []
         self.timings: dict[str, float] = {}
         self.corpora: dict[str, dict] = {}
@@ -806,10 +928,15 @@ class _Runner:
             p.update(self.cfg.quick.classifiers.get(name, {}))
         return p
 
-    def make(self, name: str):
+    def make(self, name: str, seed: int | None = None):
+        """A new classifier ``name`` with the config's parameters and, given ``seed``, that
+        training seed (``random_state`` of the feature models, ``seed`` of the CNNs)."""
         from classify.models.classifiers import make_model
 
-        return make_model(name, **self.params(name))
+        p = self.params(name)
+        if seed is not None and name != "rules":
+            p["seed" if name in _TORCH_NAMES else "random_state"] = int(seed)
+        return make_model(name, **p)
 
     def bar(self, total: int, desc: str):
         from tqdm.auto import tqdm
@@ -840,15 +967,30 @@ class _Runner:
             ),
         )
 
-    def add(self, scenario: str, classifier: str, ev: Evaluation, *, fold_of=None, **extra) -> dict:
-        r = {"scenario": scenario, "classifier": classifier, **scores(ev), **extra}
+    def add(
+        self,
+        scenario: str,
+        classifier: str,
+        ev: Evaluation,
+        *,
+        target: str,
+        seed: int,
+        fold_of=None,
+        **extra,
+    ) -> dict:
+        """Record the result of one seed; :meth:`results_by_seed` aggregates them."""
+        r = {"scenario": scenario, "target": target, "classifier": classifier, "seed": seed, **scores(ev), **extra}
         r["groups"] = [
             {k: (v.item() if isinstance(v, np.generic) else v) for k, v in g.items()}
             for g in ev.groups().to_dict("records")
         ]
         r["per_recording"] = _per_recording(ev, fold_of)
-        self.results.append(r)
+        self.seed_rows.setdefault((scenario, target, classifier), []).append(r)
         return r
+
+    def aggregated(self) -> list[dict]:
+        """One result per (scenario, target, classifier): mean, std and per-seed values."""
+        return [aggregate_seeds(rows) for rows in self.seed_rows.values()]
 
     # -- corpora
     def corpus(self, name: str, config: str, calibration: str | None, overrides: dict) -> Path:
@@ -990,121 +1132,187 @@ def _execute(
     names = _available(cfg, classifiers, run.notes)
     report_dir.mkdir(parents=True, exist_ok=True)
 
-    # real recordings
-    t0 = time.perf_counter()
-    root = Path(data_root) if data_root is not None else run.path(cfg.root)
-    records = cfg.quick.records if quick and cfg.quick.records is not None else cfg.records
-    max_s = cfg.quick.max_duration_s if quick and cfg.quick.max_duration_s is not None else cfg.max_duration_s
-    skipped: list[dict] = []
-    real = load_real(
-        root,
-        records,
-        resample_hz=cfg.resample_hz,
-        max_duration_s=max_s,
-        progress=progress,
-        window_s=cfg.window_s,
-        fail_fast=fail_fast,
-        skipped=skipped,
-    )
-    if skipped:
-        run.notes.append(
-            f"skipped {len(skipped)} real recording(s) that could not be loaded or cut into windows: "
-            + "; ".join(f"{s['file']}: {s['error']}" for s in skipped)
-        )
-    if not real:
-        raise FrbdError(
-            f"none of the selected real recordings under '{root}' can be used"
-            + (f"; first: {skipped[0]['file']}: {skipped[0]['error']}" if skipped else "")
-        )
+    # real recordings, per target
     from classify.features.windowing import recording_windows
 
-    real_w = recording_windows(real, cfg.window_s)
-    run.timings["load_real"] = time.perf_counter() - t0
-
-    # sim -> real
-    t0 = time.perf_counter()
-    s2r = cfg.sim_to_real
-    s2r_path = run.corpus("sim_to_real", s2r.config, s2r.calibration, s2r.set)
-    run.timings["simulate_sim_to_real"] = time.perf_counter() - t0
+    root = Path(data_root) if data_root is not None else run.path(cfg.root)
+    max_s = cfg.quick.max_duration_s if quick and cfg.quick.max_duration_s is not None else cfg.max_duration_s
+    targets = targets_of(cfg)
+    primary = next(iter(targets))
+    seeds = list(cfg.quick.seeds if quick and cfg.quick.seeds else (cfg.seeds or [cfg.seed]))
+    skipped: list[dict] = []
+    real_by: dict[str, list[Recording]] = {}
+    real_w_by: dict[str, Windows] = {}
+    for tname, t in targets.items():
+        t0 = time.perf_counter()
+        if quick and tname == primary and cfg.quick.records is not None:
+            records = cfg.quick.records
+        elif quick and tname in cfg.quick.target_records:
+            records = cfg.quick.target_records[tname]
+        else:
+            records = t.records if t.records is not None else (cfg.records if tname == primary else None)
+        tskip: list[dict] = []
+        real = load_real(
+            root,
+            records,
+            resample_hz=cfg.resample_hz,
+            max_duration_s=max_s,
+            progress=progress,
+            window_s=cfg.window_s,
+            fail_fast=fail_fast,
+            skipped=tskip,
+            fault_end=t.fault_end,
+            channel=t.channel,
+            normal_part=cfg.normal_part,
+        )
+        skipped += [{**x, "target": tname} for x in tskip]
+        if tskip:
+            run.notes.append(
+                f"{tname}: skipped {len(tskip)} real recording(s) that could not be loaded or cut into "
+                "windows: " + "; ".join(f"{x['file']}: {x['error']}" for x in tskip)
+            )
+        if not real:
+            raise FrbdError(
+                f"{tname}: none of the selected real recordings under '{root}' can be used"
+                + (f"; first: {tskip[0]['file']}: {tskip[0]['error']}" if tskip else "")
+            )
+        real_by[tname] = real
+        real_w_by[tname] = recording_windows(real, cfg.window_s)
+        run.timings[f"load_real_{tname}"] = time.perf_counter() - t0
+    if cfg.normal_part is not None:
+        a_, b_ = cfg.normal_part
+        run.notes.append(
+            f"the normal record(s) are tested on the part {a_:g}-{b_:g} of their length only (97.mat: the "
+            "second half); the calibration fragments of the simulated corpora read the other part "
+            "(frbd calibrate --part 0 0.5), so no tested sample calibrated the corpus."
+        )
+    run.notes.append(
+        f"every trained result is the mean over seeds {', '.join(map(str, seeds))} (corpus seed and training "
+        "seed); per-seed values in accuracy_per_seed, std is the sample standard deviation; the rules "
+        "learn nothing and are the same for every seed."
+    )
     models_dir = report_dir / "models"
     models_dir.mkdir(exist_ok=True)
-    t0 = time.perf_counter()
-    sim_w = run.corpus_windows(s2r_path)
-    fitted: dict[str, Any] = {}
-    with run.bar(len(names), "sim_to_real") as bar:
-        for n in names:
-            bar.set_postfix_str(n)
-            t1 = time.perf_counter()
-            if n == "rules":
-                clf: Any = "rules"
-                fit_s = 0.0
-            else:
-                clf = run.make(n).fit(sim_w)
-                fit_s = time.perf_counter() - t1
-                from classify.models.classifiers import model_suffix, save_model
+    from classify.models.classifiers import model_suffix, save_model
 
-                save_model(
-                    clf,
-                    models_dir / f"sim_to_real_{n}{model_suffix(clf)}",
-                    overwrite=True,
-                    training={"dataset": str(s2r_path), "window_s": cfg.window_s},
-                )
-            fitted[n] = clf
-            ev = run.evaluate(clf, real)
-            run.add(
-                "sim_to_real",
-                n,
-                ev,
-                n_train_windows=0 if n == "rules" else len(sim_w),
-                fit_s=fit_s,
-                test_s=ev.wall_time_s,
-            )
-            bar.update()
-    del sim_w
-    run.timings["sim_to_real"] = time.perf_counter() - t0
+    da_names = [n for n in names if cfg.da.enabled and n in cfg.da.classifiers]
+    if da_names:
+        run.notes.append(
+            "sim_to_real_da: the sim_to_real models adapted to the target's unlabelled windows (every "
+            "window of the tested recordings was seen, without its label, before the test: feature "
+            "standardisation on the target for the feature models, AdaBN for the CNNs); no test label is used."
+        )
+    snrs = cfg.quick.snr_db if quick and cfg.quick.snr_db is not None else cfg.noise.snr_db
 
-    # the same corpus without the calibration: what the calibration is worth
+    # sim -> real, per target and seed (noise on the primary target's models)
+    for tname, t in targets.items():
+        real, real_w = real_by[tname], real_w_by[tname]
+        s2r = t.sim_to_real
+        noisy = {}
+        if tname == primary and cfg.noise.enabled:
+            noisy = {snr: [add_white_noise(r, snr, cfg.window_s, cfg.noise.seed) for r in real] for snr in snrs}
+        rules_noisy: dict[float, Evaluation] = {}
+        for seed in seeds:
+            t0 = time.perf_counter()
+            path = run.corpus(f"sim_to_real_{tname}_s{seed}", s2r.config, s2r.calibration, {**s2r.set, "seed": seed})
+            run.timings[f"simulate_sim_to_real_{tname}_s{seed}"] = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            sim_w = run.corpus_windows(path)
+            with run.bar(len(names), f"sim_to_real {tname} seed {seed}") as bar:
+                for n in names:
+                    bar.set_postfix_str(n)
+                    t1 = time.perf_counter()
+                    if n == "rules":
+                        clf: Any = "rules"
+                        fit_s = 0.0
+                    else:
+                        clf = run.make(n, seed).fit(sim_w)
+                        fit_s = time.perf_counter() - t1
+                        if seed == seeds[0]:
+                            save_model(
+                                clf,
+                                models_dir / f"sim_to_real_{tname}_{n}{model_suffix(clf)}",
+                                overwrite=True,
+                                training={"dataset": str(path), "window_s": cfg.window_s, "target": tname, "seed": seed},
+                            )
+                    ev = run.evaluate(clf, real)
+                    n_train = 0 if n == "rules" else len(sim_w)
+                    run.add("sim_to_real", n, ev, target=tname, seed=seed, n_train_windows=n_train, fit_s=fit_s, test_s=ev.wall_time_s)
+                    if n in da_names:
+                        t1 = time.perf_counter()
+                        ada = clf.adapted(real_w)
+                        adapt_s = time.perf_counter() - t1
+                        if seed == seeds[0]:
+                            save_model(
+                                ada,
+                                models_dir / f"sim_to_real_da_{tname}_{n}{model_suffix(ada)}",
+                                overwrite=True,
+                                training={"dataset": str(path), "window_s": cfg.window_s, "target": tname, "seed": seed},
+                            )
+                        ev = run.evaluate(ada, real)
+                        run.add(
+                            "sim_to_real_da", n, ev, target=tname, seed=seed, n_train_windows=n_train,
+                            n_target_windows_unlabelled=len(real_w), fit_s=fit_s + adapt_s, test_s=ev.wall_time_s,
+                        )
+                    for snr, recs in noisy.items():
+                        if n == "rules" and snr in rules_noisy:
+                            ev = rules_noisy[snr]
+                        else:
+                            ev = run.evaluate(clf, recs, clean=False)
+                            if n == "rules":
+                                rules_noisy[snr] = ev
+                        run.add(f"noise_snr_{snr:g}", n, ev, target=tname, seed=seed, snr_db=float(snr), test_s=ev.wall_time_s)
+                    bar.update()
+            del sim_w
+            run.timings[f"sim_to_real_{tname}_s{seed}"] = time.perf_counter() - t0
+    del noisy
+
+    real, real_w = real_by[primary], real_w_by[primary]
+    s2r = targets[primary].sim_to_real
+    if cfg.normal_part is not None:
+        # the real-to-real splits never test the normal record (it is on the training side of every
+        # fold), so they train on the whole of it
+        t = targets[primary]
+        whole = load_real(
+            root,
+            [int(r.extra["file_number"]) for r in real if r.fault_type == "normal"],
+            resample_hz=cfg.resample_hz,
+            max_duration_s=max_s,
+            progress=False,
+            window_s=cfg.window_s,
+            fail_fast=fail_fast,
+            skipped=[],
+            fault_end=t.fault_end,
+            channel=t.channel,
+        )
+        real = [r for r in real if r.fault_type != "normal"] + whole
+        real_w = recording_windows(real, cfg.window_s)
+    # the same corpus without the calibration: what the calibration is worth (primary target)
     unc = [n for n in s2r.uncalibrated if n in names and n != "rules"] if s2r.calibration else []
-    if unc:
+    for seed in seeds if unc else []:
         t0 = time.perf_counter()
-        unc_path = run.corpus("sim_to_real_uncalibrated", s2r.config, None, s2r.set)
+        unc_path = run.corpus(
+            f"sim_to_real_uncalibrated_s{seed}", s2r.config, None, {**s2r.set, **s2r.uncalibrated_set, "seed": seed}
+        )
         unc_w = run.corpus_windows(unc_path)
-        with run.bar(len(unc), "sim_to_real_uncalibrated") as bar:
+        with run.bar(len(unc), f"sim_to_real_uncalibrated seed {seed}") as bar:
             for n in unc:
                 bar.set_postfix_str(n)
                 t1 = time.perf_counter()
-                clf = run.make(n).fit(unc_w)
+                clf = run.make(n, seed).fit(unc_w)
                 fit_s = time.perf_counter() - t1
                 ev = run.evaluate(clf, real)
-                run.add(
-                    "sim_to_real_uncalibrated",
-                    n,
-                    ev,
-                    n_train_windows=len(unc_w),
-                    fit_s=fit_s,
-                    test_s=ev.wall_time_s,
-                )
+                run.add("sim_to_real_uncalibrated", n, ev, target=primary, seed=seed, n_train_windows=len(unc_w), fit_s=fit_s, test_s=ev.wall_time_s)
                 bar.update()
         del unc_w
-        run.timings["sim_to_real_uncalibrated"] = time.perf_counter() - t0
+        run.timings[f"sim_to_real_uncalibrated_s{seed}"] = time.perf_counter() - t0
 
-    # noise robustness
-    if cfg.noise.enabled:
-        t0 = time.perf_counter()
-        snrs = cfg.quick.snr_db if quick and cfg.quick.snr_db is not None else cfg.noise.snr_db
-        with run.bar(len(snrs) * len(names), "noise") as bar:
-            for snr in snrs:
-                noisy = [add_white_noise(r, snr, cfg.window_s, cfg.noise.seed) for r in real]
-                scen = f"noise_snr_{snr:g}"
-                for n in names:
-                    bar.set_postfix_str(f"{snr:g} dB {n}")
-                    ev = run.evaluate(fitted[n], noisy, clean=False)
-                    run.add(scen, n, ev, snr_db=float(snr), test_s=ev.wall_time_s)
-                    bar.update()
-        run.timings["noise"] = time.perf_counter() - t0
-    del fitted
-
-    # real -> real
+    # real -> real (primary target)
+    split_names = {
+        "fault_size_split": cfg.splits.fault_size.classifiers,
+        "load_split": cfg.splits.load.classifiers,
+        "recording_split": cfg.splits.recording.classifiers,
+    }
     split_cfg = {
         "fault_size_split": (
             cfg.splits.fault_size.enabled,
@@ -1135,27 +1343,37 @@ def _execute(
         t0 = time.perf_counter()
         folds = real_splits(real_w, scen, **kw)
         run.folds[scen] = [_fold_info(real_w, f) for f in folds]
-        evs: dict[str, list[Evaluation]] = {n: [] for n in names}
         fold_of: dict[str, str] = {}
-        fit_s = {n: 0.0 for n in names}
-        with run.bar(len(folds) * len(names), scen) as bar:
-            for f in folds:
-                train = _subset(real_w, f.train_idx)
-                test_recs = [by_id[i] for i in dict.fromkeys(rid[f.test_idx])]
-                fold_of.update({r.recording_id: f.name for r in test_recs})
-                for n in names:
-                    bar.set_postfix_str(f"{f.name}: {n}")
-                    t1 = time.perf_counter()
-                    clf = "rules" if n == "rules" else run.make(n).fit(train)
-                    fit_s[n] += time.perf_counter() - t1 if n != "rules" else 0.0
-                    evs[n].append(run.evaluate(clf, test_recs))
-                    bar.update()
-        for n in names:
-            ev = _pool(evs[n])
-            run.add(scen, n, ev, fold_of=fold_of, n_folds=len(folds), fit_s=fit_s[n], test_s=ev.wall_time_s)
+        rules_ev = None
+        only = cfg.quick.split_classifiers if quick and cfg.quick.split_classifiers else split_names[scen]
+        snames = [n for n in names if only is None or n in only]
+        with run.bar(len(folds) * len(snames) * len(seeds), scen) as bar:
+            for seed in seeds:
+                evs: dict[str, list[Evaluation]] = {n: [] for n in snames}
+                fit_s = {n: 0.0 for n in snames}
+                for f in folds:
+                    train = _subset(real_w, f.train_idx)
+                    test_recs = [by_id[i] for i in dict.fromkeys(rid[f.test_idx])]
+                    fold_of.update({r.recording_id: f.name for r in test_recs})
+                    for n in snames:
+                        bar.set_postfix_str(f"seed {seed} {f.name}: {n}")
+                        if n == "rules":
+                            evs[n].append(run.evaluate("rules", test_recs))
+                        else:
+                            t1 = time.perf_counter()
+                            clf = run.make(n, seed).fit(train)
+                            fit_s[n] += time.perf_counter() - t1
+                            evs[n].append(run.evaluate(clf, test_recs))
+                        bar.update()
+                for n in snames:
+                    ev = _pool(evs[n])
+                    if n == "rules":
+                        rules_ev = rules_ev or ev
+                        ev = rules_ev
+                    run.add(scen, n, ev, target=primary, seed=seed, fold_of=fold_of, n_folds=len(folds), fit_s=fit_s[n], test_s=ev.wall_time_s)
         run.timings[scen] = time.perf_counter() - t0
 
-    # ablation of the model variant
+    # ablation of the model variant (primary target)
     if cfg.ablation.enabled:
         abl = cfg.ablation
         abl_names = [n for n in abl.classifiers if classifiers is None or n in classifiers]
@@ -1165,37 +1383,35 @@ def _execute(
             base_cfg = abl.config or s2r.config
             base_cal = abl.calibration if abl.config else (abl.calibration or s2r.calibration)
             base_set = abl.set if abl.config else {**s2r.set, **abl.set}
-            for variant in abl.variants:
+            variants = cfg.quick.ablation_variants if quick and cfg.quick.ablation_variants else abl.variants
+            for variant in variants:
                 t0 = time.perf_counter()
                 races, lubrication = variant.split("_")
-                path = run.corpus(
-                    f"ablation_{variant}",
-                    base_cfg,
-                    base_cal,
-                    {**base_set, "model.races": races, "model.lubrication": lubrication},
-                )
-                w = run.corpus_windows(path)
-                with run.bar(len(abl_names), f"ablation {variant}") as bar:
-                    for n in abl_names:
-                        t1 = time.perf_counter()
-                        clf = run.make(n).fit(w)
-                        f_s = time.perf_counter() - t1
-                        ev = run.evaluate(clf, real)
-                        run.add(
-                            f"ablation_{variant}",
-                            n,
-                            ev,
-                            races=races,
-                            lubrication=lubrication,
-                            n_train_windows=len(w),
-                            fit_s=f_s,
-                            test_s=ev.wall_time_s,
-                        )
-                        bar.update()
-                del w
+                for seed in seeds:
+                    path = run.corpus(
+                        f"ablation_{variant}_s{seed}",
+                        base_cfg,
+                        base_cal,
+                        {**base_set, "model.races": races, "model.lubrication": lubrication, "seed": seed},
+                    )
+                    w = run.corpus_windows(path)
+                    with run.bar(len(abl_names), f"ablation {variant} seed {seed}") as bar:
+                        for n in abl_names:
+                            t1 = time.perf_counter()
+                            clf = run.make(n, seed).fit(w)
+                            f_s = time.perf_counter() - t1
+                            ev = run.evaluate(clf, real)
+                            run.add(
+                                f"ablation_{variant}", n, ev, target=primary, seed=seed, races=races,
+                                lubrication=lubrication, n_train_windows=len(w), fit_s=f_s, test_s=ev.wall_time_s,
+                            )
+                            bar.update()
+                    del w
                 run.timings[f"ablation_{variant}"] = time.perf_counter() - t0
+            run.notes.append(ablation_note(run.aggregated(), variants, abl_names, primary))
 
     run.timings["total"] = time.perf_counter() - t_start
+    results = run.aggregated()
     out = {
         "format": RESULTS_FORMAT,
         "name": cfg.name,
@@ -1206,30 +1422,73 @@ def _execute(
         "window_s": cfg.window_s,
         "resample_hz": cfg.resample_hz,
         "classifiers": {n: run.params(n) for n in names},
+        "seeds": seeds,
+        "targets": {
+            k: {"fault_end": t.fault_end, "channel": t.channel, "primary": k == primary, "n_records": len(real_by[k])}
+            for k, t in targets.items()
+        },
+        "normal_part": None if cfg.normal_part is None else list(cfg.normal_part),
         "records": [
             {
+                "target": k,
                 "file": Path(r.source_file).name,
                 "recording_id": r.recording_id,
                 "bearing_id": r.bearing_id,
                 "truth": r.fault_type,
                 "fault_size_mm": r.fault_size_mm,
                 "load_hp": r.load_hp,
-                "n_windows": int(np.sum(rid == r.recording_id)),
+                "n_windows": int(np.sum(real_w_by[k].meta["recording_id"].astype(str).to_numpy() == r.recording_id)),
             }
-            for r in real
+            for k, recs in real_by.items()
+            for r in recs
         ],
         "skipped_records": skipped,
-        "n_failed": len(skipped) + sum(int(r.get("n_failed", 0)) for r in run.results),
+        "n_failed": len(skipped) + sum(int(r.get("n_failed", 0)) for r in results),
         "notes": run.notes + [NORMAL_NOTE],
         "split_notes": SPLIT_NOTES,
         "corpora": run.corpora,
         "splits": run.folds,
         "timings_s": run.timings,
-        "results": [_json_safe(r) for r in run.results],
+        "results": [_json_safe(r) for r in results],
     }
     out["feature_cache"] = {"windows_computed": cache.misses, "windows_reused": cache.hits}
     write_report(out, report_dir, overwrite=overwrite)
     return out
+
+
+def mean_std(r: Mapping, key: str = "accuracy") -> str:
+    """``0.852 ± 0.020`` of a result (``-`` when missing)."""
+    m, sd = r.get(f"{key}_mean", r.get(key)), r.get(f"{key}_std")
+    if m is None:
+        return "-"
+    return f"{m:.3f}" if sd is None else f"{m:.3f} ± {sd:.3f}"
+
+
+def ablation_note(results: Sequence[Mapping], variants: Sequence[str], classifiers: Sequence[str], target: str) -> str:
+    """Which ablation differences exceed the seed spread: for each classifier, the best variant
+    against every other, a difference counted only when ``|mean_a - mean_b| > std_a + std_b``."""
+    by = {(r["scenario"], r["classifier"]): r for r in results if r.get("target") == target}
+    parts = []
+    for n in classifiers:
+        rows = [(v, by.get((f"ablation_{v}", n))) for v in variants]
+        rows = [(v, r) for v, r in rows if r is not None and r.get("accuracy_mean") is not None]
+        if len(rows) < 2:
+            continue
+        best_v, best = max(rows, key=lambda x: x[1]["accuracy_mean"])
+        beyond = [
+            v
+            for v, r in rows
+            if v != best_v
+            and best["accuracy_mean"] - r["accuracy_mean"] > (best["accuracy_std"] or 0) + (r["accuracy_std"] or 0)
+        ]
+        cells = ", ".join(f"{v} {mean_std(r)}" for v, r in rows)
+        verdict = (
+            f"{best_v} beats {', '.join(beyond)} by more than the seed spread"
+            if beyond
+            else "no difference exceeds the seed spread"
+        )
+        parts.append(f"{n}: {cells} -> {verdict}")
+    return "ablation (mean ± std over seeds; a difference counts when it exceeds std_a + std_b): " + "; ".join(parts)
 
 
 def _fold_info(windows: Windows, fold: Fold) -> dict:
@@ -1300,9 +1559,11 @@ def plot_confusion(result: Mapping, path: Path) -> Path:
     ax.set_yticks(range(len(labels)), ticks)
     ax.set_xlabel("prediction")
     ax.set_ylabel("truth")
+    seed = result.get("detail_seed")
     ax.set_title(
-        f"{result['scenario']}\n{result['classifier']}: acc {_f(result['accuracy'], '.2f')}, "
-        f"F1 {_f(result['macro_f1'], '.2f')}",
+        f"{result['scenario']} {result.get('target', '')}\n{result['classifier']}"
+        + (f" seed {seed}" if seed is not None else "")
+        + f": acc {_f(result.get('accuracy_per_seed', [result['accuracy']])[0], '.2f')}",
         fontsize=8,
     )
     fig.tight_layout()
@@ -1320,12 +1581,12 @@ def plot_summary(out: Mapping, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     res = out["results"]
-    scen = list(dict.fromkeys(r["scenario"] for r in res))
+    scen = list(dict.fromkeys(_row_label(r) for r in res))
     clfs = [c for c in CLASSIFIER_NAMES if any(r["classifier"] == c for r in res)]
     acc = np.full((len(scen), len(clfs)), np.nan)
     for r in res:
         if r.get("accuracy") is not None:
-            acc[scen.index(r["scenario"]), clfs.index(r["classifier"])] = float(r["accuracy"])
+            acc[scen.index(_row_label(r)), clfs.index(r["classifier"])] = float(r["accuracy"])
     fig, ax = plt.subplots(figsize=(1.0 * len(clfs) + 2.6, 0.32 * len(scen) + 1.2), dpi=100)
     ax.imshow(np.ma.masked_invalid(acc), cmap="RdYlGn", vmin=0.0, vmax=1.0, aspect="auto")
     for i in range(len(scen)):
@@ -1335,11 +1596,21 @@ def plot_summary(out: Mapping, path: Path) -> Path:
     ax.set_xticks(range(len(clfs)), clfs, fontsize=8)
     ax.set_yticks(range(len(scen)), scen, fontsize=8)
     ax.xaxis.tick_top()
-    ax.set_title(f"{out.get('name', 'benchmark')}: accuracy per recording", fontsize=9, pad=18)
+    ax.set_title(f"{out.get('name', 'benchmark')}: accuracy per recording, mean over seeds", fontsize=9, pad=18)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+def _row_label(r: Mapping) -> str:
+    """``scenario [target]`` of a result (the scenario alone without a target)."""
+    return f"{r['scenario']} [{r['target']}]" if r.get("target") else r["scenario"]
+
+
+def confusion_name(r: Mapping) -> str:
+    """File name of a result's confusion matrix under ``confusion/``."""
+    return f"{r['scenario']}__{r.get('target') or 'real'}__{r['classifier']}.png"
 
 
 def _scenario_note(scen: str) -> str:
@@ -1353,28 +1624,32 @@ def _scenario_note(scen: str) -> str:
 def report_markdown(out: Mapping) -> str:
     """The Markdown report of a benchmark result (the content of ``results.json``)."""
     res = out["results"]
-    scenarios = list(dict.fromkeys(r["scenario"] for r in res))
+    rows_of = list(dict.fromkeys(_row_label(r) for r in res))
     clfs = list(dict.fromkeys(r["classifier"] for r in res))
-    by = {(r["scenario"], r["classifier"]): r for r in res}
-    n_rec = len(out["records"])
+    by = {(_row_label(r), r["classifier"]): r for r in res}
+    recs = out["records"]
+    per_target = {}
+    for r in recs:
+        per_target.setdefault(r.get("target", "real"), []).append(r)
+    seeds = out.get("seeds") or []
     lines = [
         f"# frbd benchmark {out['name']}" + (" (quick)" if out["quick"] else ""),
         "",
-        f"- real data: {out['dataset']} `{out['root']}`, {n_rec} recordings "
-        f"({sum(r['n_windows'] for r in out['records'])} windows of {out['window_s']:g} s at "
-        f"{out['resample_hz']:g} Hz)",
-        f"- classifiers: {', '.join(clfs)}",
-        f"- wall time: {out['timings_s'].get('total', float('nan')):.0f} s ("
-        + ", ".join(f"{k} {v:.0f} s" for k, v in out["timings_s"].items() if k != "total")
-        + ")",
-        "- accuracy and macro-F1 are per recording (a model decides a recording by its mean window "
-        "probability, the rules by their recording diagnosis, as `frbd evaluate`); window accuracy "
-        "is the share of windows labelled correctly.",
+        f"- real data: {out['dataset']} `{out['root']}`: "
+        + "; ".join(
+            f"{t} {len(v)} recordings ({sum(x['n_windows'] for x in v)} windows)" for t, v in per_target.items()
+        )
+        + f", windows of {out['window_s']:g} s at {out['resample_hz']:g} Hz",
+        f"- classifiers: {', '.join(clfs)}; seeds {', '.join(map(str, seeds))} (corpus and training)",
+        f"- wall time: {out['timings_s'].get('total', float('nan')):.0f} s",
+        "- accuracy is per recording (a model decides a recording by its mean window probability, the "
+        "rules by their recording diagnosis, as `frbd evaluate`), mean ± sample std over the seeds; "
+        "the per-class, per-recording tables and confusion matrices are of the first seed.",
     ]
     for note in out["notes"]:
         lines.append(f"- note: {note}")
     skipped = out.get("skipped_records") or []
-    failed = [(r["scenario"], r["classifier"], p) for r in res for p in r["per_recording"] if p.get("error")]
+    failed = [(_row_label(r), r["classifier"], p) for r in res for p in r["per_recording"] if p.get("error")]
     if skipped or failed:
         lines += [
             "",
@@ -1405,27 +1680,37 @@ def report_markdown(out: Mapping) -> str:
         lines.append(f"| {name} | {c.get('n_signals')} | {c['config_sha256'][:12]} | {how} | `{c['path']}` |")
     lines += [
         "",
-        "## Summary: accuracy / macro-F1 per recording",
+        "## Summary: accuracy per recording, mean ± std over seeds",
         "",
-        "| scenario | n | " + " | ".join(clfs) + " |",
+        "| scenario [target] | n | " + " | ".join(clfs) + " |",
         "|---|---:|" + "---|" * len(clfs),
     ]
-    for s in scenarios:
+    for s in rows_of:
         n = next(by[(s, c)]["n_test"] for c in clfs if (s, c) in by)
-        cells = [
-            f"{_f(by[(s, c)]['accuracy'], '.3f')} / {_f(by[(s, c)]['macro_f1'], '.3f')}"
-            if (s, c) in by
-            else ""
-            for c in clfs
-        ]
+        cells = [mean_std(by[(s, c)]) if (s, c) in by else "" for c in clfs]
         lines.append(f"| {s} | {n} | " + " | ".join(cells) + " |")
-    groups = [g["group"] for r in res if r["scenario"] == "sim_to_real" for g in r.get("groups", [])]
-    groups = list(dict.fromkeys(groups))
-    if groups:
-        s2r = [by[("sim_to_real", c)] for c in clfs if ("sim_to_real", c) in by]
+    lines += [
+        "",
+        "## Per seed (accuracy)",
+        "",
+        "| scenario [target] | classifier | " + " | ".join(f"seed {x}" for x in seeds) + " | min |",
+        "|---|---|" + "---:|" * (len(seeds) + 1),
+    ]
+    for s in rows_of:
+        for c in clfs:
+            r = by.get((s, c))
+            if r is None:
+                continue
+            vals = r.get("accuracy_per_seed") or [r.get("accuracy")]
+            lines.append(f"| {s} | {c} | " + " | ".join(_f(v) for v in vals) + f" | {_f(r.get('accuracy_min'))} |")
+    for label in [x for x in rows_of if x.startswith("sim_to_real [") or x.startswith("sim_to_real_da [")]:
+        s2r = [by[(label, c)] for c in clfs if (label, c) in by]
+        groups = list(dict.fromkeys(g["group"] for r in s2r for g in r.get("groups", [])))
+        if not groups:
+            continue
         lines += [
             "",
-            "## sim_to_real by CWRU group (correct / n)",
+            f"## {label} by CWRU group (correct / n, first seed)",
             "",
             "| group | " + " | ".join(r["classifier"] for r in s2r) + " |",
             "|---|" + "---:|" * len(s2r),
@@ -1438,7 +1723,8 @@ def report_markdown(out: Mapping) -> str:
             lines.append(f"| {gname} | " + " | ".join(cells) + " |")
     lines += ["", "## Scenarios", ""]
     grouped = {}
-    for s in scenarios:
+    for r in res:
+        s = r["scenario"]
         key = (
             "noise_snr_<dB>"
             if s.startswith("noise_snr_")
@@ -1447,10 +1733,11 @@ def report_markdown(out: Mapping) -> str:
         grouped.setdefault(key, _scenario_note(s))
     for key, note in grouped.items():
         lines.append(f"- **{key}**: {note}")
-    for s in scenarios:
-        rows = [by[(s, c)] for c in clfs if (s, c) in by]
+    for label in rows_of:
+        rows = [by[(label, c)] for c in clfs if (label, c) in by]
+        s = rows[0]["scenario"]
         classes = [c for c in CLASS_ORDER if any(r["per_class"].get(c, {}).get("support") for r in rows)]
-        lines += ["", f"## {s}", "", _scenario_note(s), ""]
+        lines += ["", f"## {s} ({rows[0].get('target', '')})", "", _scenario_note(s), ""]
         if s in out["splits"]:
             lines.append(
                 "Folds (test bearings; the training side has every other bearing of the split "
@@ -1466,7 +1753,7 @@ def report_markdown(out: Mapping) -> str:
                 )
             lines.append("")
         head = (
-            "| classifier | accuracy | macro-F1 | window acc. | n | "
+            "| classifier | accuracy (mean ± std) | macro-F1 | window acc. | n | "
             + " | ".join(f"{c} P / R / F1" for c in classes)
             + " |"
         )
@@ -1477,13 +1764,13 @@ def report_markdown(out: Mapping) -> str:
                 for c in classes
             ]
             lines.append(
-                f"| {r['classifier']} | {_f(r['accuracy'])} | {_f(r['macro_f1'])} | "
+                f"| {r['classifier']} | {mean_std(r)} | {mean_std(r, 'macro_f1')} | "
                 f"{_f(r['window_accuracy'])} | {r['n_test']} | " + " | ".join(pcs) + " |"
             )
         lines += [
             "",
-            "Confusion matrices: "
-            + ", ".join(f"[{r['classifier']}](confusion/{s}__{r['classifier']}.png)" for r in rows),
+            "Confusion matrices (first seed): "
+            + ", ".join(f"[{r['classifier']}](confusion/{confusion_name(r)})" for r in rows),
             "",
         ]
         # per recording: one row per file, the prediction of every classifier (ok = correct)
@@ -1531,7 +1818,7 @@ def write_report(out: Mapping, report_dir: Path, *, overwrite: bool = False) -> 
     cdir = report_dir / "confusion"
     cdir.mkdir(parents=True, exist_ok=True)
     for r in out["results"]:
-        plot_confusion(r, cdir / f"{r['scenario']}__{r['classifier']}.png")
+        plot_confusion(r, cdir / confusion_name(r))
     plot_summary(out, report_dir / "summary.png")
     _atomic_write(report_dir / "results.json", json.dumps(_json_safe(dict(out)), indent=1) + "\n")
     _atomic_write(report_dir / "report.md", report_markdown(out))
