@@ -22,16 +22,16 @@ from frbd_data.physics.defects import spall_drop_m
 
 
 def reference_integrate_v2(
-    n_steps, dt_s, n_sub, rec_every,
+    n_steps, dt_s, nsub_k, rec_every,
     m_shaft, fx_shaft, fy_shaft, x0, y0,
-    lin_phi, lin_corr, lin_phi_f, lin_corr_f, lin_minv, q0, sens_w,
+    phi_k, corr_k, lin_minv, q0, sens_w,
     omega_rad_s, ramp_s, cage_ratio, spin_ratio, cage0_rad,
     beta_cos, beta_sin, slip, slip_dt_s,
     k_total, r0_m, a0_m, axial_m, kappa_tab, film_tab, cehl_tab, eta_over_omega,
     n_outer, n_inner, i_outer, i_inner,
     def_type, def_cos, def_sin, def_half, def_depth, def_edge, def_ball, def_wincos,
     def_arc_radius, def_rx_outer, def_rx_inner, def_gate, def_phase, def_refcos,
-    unb_n, unb_phase, runout_m, runout_phase, k_support, c_support,
+    unb_n, unb_phase, unb_ramp_s, runout_m, runout_phase, k_support, c_support,
     cage_dyn, cage_inertia, trac_mu, trac_sc, drag_nm, pitch_m, cage_w0,
     mode_w2, stab_w2, refine_hold,
 ):  # fmt: skip
@@ -41,7 +41,7 @@ def reference_integrate_v2(
     lin_k = np.zeros(n_lin)
     lin_c = np.zeros(n_lin)
     for i in range(n_lin):
-        phi = lin_phi[i].reshape(2, 2)
+        phi = phi_k[0, i].reshape(2, 2)
         ev = np.linalg.eigvals(phi).astype(complex)
         lam = np.log(ev[0]) / dt_s
         w = abs(lam)
@@ -143,7 +143,7 @@ def reference_integrate_v2(
                 gen[ii] -= fr * math.cos(n * psi)
                 gen[ii + 1] -= fr * math.sin(n * psi)
         acc_lin = (gen - lin_k * q - lin_c * v) * lin_minv
-        amp = unb_n * (wsh / omega_rad_s) ** 2
+        amp = unb_n * (wsh / omega_rad_s) ** 2 * (min(1.0, t / unb_ramp_s) if unb_ramp_s > 0 else 1.0)
         fx += amp * math.cos(theta + unb_phase) - k_support * (xs - x0) - c_support * vxs
         fy += amp * math.sin(theta + unb_phase) - k_support * (ys - y0) - c_support * vys
         # the cage: J dw/dt = r_p mu(s) sum(Q) - M, s = 1 - w / w_kin, mu = mu_lim (1 - e^(-|s|/s_c)) sgn s

@@ -112,14 +112,15 @@ def test_v2_kernel_matches_slow_reference_ode(monkeypatch, races, model, rig, to
     from reference_model_v2 import reference_integrate_v2
 
     kw = dict(
-        bearing=B, operating=Operating(slip=0.0), defects=Spall("outer", 0.3, 0.4, 0.15, angle_deg=15),
+        bearing=B, operating=Operating(slip=0.0), defects=Spall("outer", 0.3, 0.4, 0.05, angle_deg=15),
         duration_s=0.012, fs_hz=12_000, seed=0, outputs=True, sensor=QUIET, rig=rig,
-    )  # fmt: skip
+    )  # fmt: skip  (r 0.05 mm: the edge needs 3 fine steps per coarse one)
     errors = []
-    for m in (6, 12):
+    for m in (8, 16):  # the step rule's own coarse step and half of it
         opts = ModelOptions(races, settle_s=0.0, max_mode_order=2, dt_s=1 / (m * 12_000), **model)
         fast = simulate(model=opts, **kw)
         assert fast.metadata["physics_v2"]["refined_step_fraction"] > 0  # the window was refined
+        assert fast.metadata["physics_v2"]["fine_substeps"] >= 2
         monkeypatch.setattr(sim, "_INTEGRATOR_V2", reference_integrate_v2)
         slow = simulate(model=opts, **kw)
         monkeypatch.setattr(sim, "_INTEGRATOR_V2", sim.integrate_v2)

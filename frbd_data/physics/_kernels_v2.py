@@ -5,13 +5,14 @@ film tables, the defects and the linear degrees of freedom are those of :mod:`._
 ``tests/reference_model_v2.py``.
 
 Multirate stepping. The record is a grid of coarse steps dt (the output rate times the
-oversampling of the step rule without its defect-edge limit). A coarse step is integrated as
-``n_sub`` fine steps of dt / n_sub, each a full kick-drift-kick with its own exact linear
-transition (``lin_phi_f``, ``lin_corr_f``), when a ball is on or within 2.5 coarse steps of a
-defect (outer, inner or ball: ``def_refcos``, the cosine of that window's half angle), for
-``refine_hold`` coarse steps after that (the impact rings down), while the contacts stiffen the
-ring modes beyond ``stab_w2`` (``mode_w2`` + tangent contact stiffness / modal mass); every other
-coarse step is one step.
+oversampling of the step rule without its defect-edge limit). A coarse step of kind k is
+integrated as ``nsub_k[k]`` steps of dt / nsub_k[k], each a full kick-drift-kick with its own
+exact linear transition (``phi_k[k]``) and impulse correction (``corr_k[k]``): kind 1 (the edge
+rule's step) when a ball is on or within 2.5 coarse steps of a defect (outer, inner or ball:
+``def_refcos``, the cosine of that window's half angle), kind 2 (half steps) for ``refine_hold``
+coarse steps after that (the impact rings down) and while the contacts stiffen the ring modes
+beyond ``stab_w2`` (``mode_w2`` + tangent contact stiffness / modal mass); kind 0 (one step)
+elsewhere.
 The sensor reads the mean acceleration over each coarse step, (v_end - v_start) / dt, so the
 fine steps inside it average exactly as a uniform fine grid would. At a switch between the two step sizes the
 linear DOFs are rescaled by the ratio of their impulse corrections (tan(x)/x, x = omega dt / 2),
@@ -19,7 +20,8 @@ which maps the quasi-static state of one step size onto that of the other with t
 seeing the same positions; without it every switch would kick the stiff DOFs at the defect rate.
 
 Shaft excitation. A rotating force of amplitude ``unb_n`` (N, scaled by (omega(t)/omega)^2 on a
-ramp) at the shaft angle plus ``unb_phase``, and an inner-raceway runout: the raceway centre sits
+ramp, and brought in linearly over ``unb_ramp_s`` from t = 0 so that it starts no transient) at
+the shaft angle plus ``unb_phase``, and an inner-raceway runout: the raceway centre sits
 ``runout_m`` from the shaft axis at the shaft angle plus ``runout_phase``, turning with it. The
 shaft may be tied to its static position by the rest of the rotor (``k_support``, ``c_support``;
 0: the free shaft mass of the default model).
@@ -56,17 +58,15 @@ def _traction(s, mu_lim, s_c):
 def integrate_v2(
     n_steps,
     dt_s,
-    n_sub,
+    nsub_k,
     rec_every,
     m_shaft,
     fx_shaft,
     fy_shaft,
     x0,
     y0,
-    lin_phi,
-    lin_corr,
-    lin_phi_f,
-    lin_corr_f,
+    phi_k,
+    corr_k,
     lin_minv,
     q0,
     sens_w,
@@ -107,6 +107,7 @@ def integrate_v2(
     def_refcos,
     unb_n,
     unb_phase,
+    unb_ramp_s,
     runout_m,
     runout_phase,
     k_support,
@@ -125,11 +126,11 @@ def integrate_v2(
     """Integrate n_steps coarse steps of dt_s (module docstring). Returns the raw sensor
     acceleration (one value per coarse step), and every ``rec_every`` coarse steps the ball loads
     (N), the cage speed (rad/s) and the shaft displacement (m), and the number of refined steps."""
-    n_lin = lin_phi.shape[0]
+    n_lin = phi_k.shape[1]
     nb = beta_cos.shape[0]
     n_def = def_type.shape[0]
     q = q0.copy()
-    qc = lin_corr * q0
+    qc = corr_k[0] * q0
     v = np.zeros(n_lin)
     gen = np.zeros(n_lin)
     v_start = np.zeros(n_lin)
@@ -167,9 +168,9 @@ def integrate_v2(
     cr, sr = math.cos(runout_phase), math.sin(runout_phase)
     const_speed = ramp_s <= 0.0
     # rotations over a coarse (index 0) and a fine (index 1) step at constant speed
-    rot = np.zeros((2, 6))
-    for k in range(2):
-        dtk = dt_s if k == 0 else dt_s / n_sub
+    rot = np.zeros((3, 6))
+    for k in range(3):
+        dtk = dt_s / nsub_k[k]
         rot[k, 0] = math.cos(omega_rad_s * cage_ratio * dtk)
         rot[k, 1] = math.sin(omega_rad_s * cage_ratio * dtk)
         rot[k, 2] = math.cos(omega_rad_s * dtk)
@@ -208,7 +209,7 @@ def integrate_v2(
             uy = fy + fy_shaft
             if need_shaft:
                 sc2 = shaft_speed(t, omega_rad_s, ramp_s) / omega_rad_s
-                amp = unb_n * sc2 * sc2
+                amp = unb_n * sc2 * sc2 * (t / unb_ramp_s if t < unb_ramp_s else 1.0)
                 ux += amp * (ct * cu - st * su)
                 uy += amp * (st * cu + ct * su)
             if k_support != 0.0:
@@ -221,14 +222,9 @@ def integrate_v2(
             for i in range(n_lin):
                 qi = q[i]
                 vi = v[i] + h * gen[i] * lin_minv[i]
-                if kind == 0:
-                    q[i] = lin_phi[i, 0] * qi + lin_phi[i, 1] * vi
-                    v[i] = lin_phi[i, 2] * qi + lin_phi[i, 3] * vi
-                    qc[i] = lin_corr[i] * q[i]
-                else:
-                    q[i] = lin_phi_f[i, 0] * qi + lin_phi_f[i, 1] * vi
-                    v[i] = lin_phi_f[i, 2] * qi + lin_phi_f[i, 3] * vi
-                    qc[i] = lin_corr_f[i] * q[i]
+                q[i] = phi_k[kind, i, 0] * qi + phi_k[kind, i, 1] * vi
+                v[i] = phi_k[kind, i, 2] * qi + phi_k[kind, i, 3] * vi
+                qc[i] = corr_k[kind, i] * q[i]
                 vp[i] = v[i] + h * gen[i] * lin_minv[i]
             vpx = vxs + h * ux * inv_ms
             vpy = vys + h * uy * inv_ms
@@ -437,7 +433,7 @@ def integrate_v2(
             uy = fy + fy_shaft
             if need_shaft:
                 sc2 = shaft_speed(t, omega_rad_s, ramp_s) / omega_rad_s
-                amp = unb_n * sc2 * sc2
+                amp = unb_n * sc2 * sc2 * (t / unb_ramp_s if t < unb_ramp_s else 1.0)
                 ux += amp * (ct * cu - st * su)
                 uy += amp * (st * cu + ct * su)
             if k_support != 0.0:
@@ -490,35 +486,29 @@ def integrate_v2(
                     refine = True
             if refine:
                 break
+        kind_prev = kind
+        kind = 0
         if refine:
+            kind = 1  # a ball at a defect edge: the edge rule's step
             hold_left = refine_hold
         elif hold_left > 0:
-            # keep the fine step while the impact rings down
+            kind = 2  # the impact rings down: half the coarse step
             hold_left -= 1
-            refine = True
-        if not refine:
-            # the contacts stiffen the ring modes: refine while the stiffest one is too fast for dt
+        else:
+            # the contacts stiffen the ring modes: half steps while the stiffest one is too fast
             for i in range(2, n_lin):
                 if mode_w2[i] + k_dyn * lin_minv[i] > stab_w2:
-                    refine = True
+                    kind = 2
                     break
-        kind_prev = kind
-        if refine:
+        nsub_cur = nsub_k[kind]
+        if nsub_cur > 1:
             n_refined += 1
-            nsub_cur = n_sub
-            kind = 1 if n_sub > 1 else 0
-        else:
-            nsub_cur = 1
-            kind = 0
         if kind != kind_prev:
             # each step size has its own quasi-static bias x/tan(x) of the linear DOFs (corrected
             # in what the contacts see): map the state onto the new step's one, so that the
             # contacts see the same positions and nothing rings at the switch
             for i in range(n_lin):
-                if kind == 1:
-                    q[i] *= lin_corr[i] / lin_corr_f[i]
-                else:
-                    q[i] *= lin_corr_f[i] / lin_corr[i]
+                q[i] *= corr_k[kind_prev, i] / corr_k[kind, i]
         dtk = dt_s / nsub_cur
         h = 0.5 * dtk
         sub = 1

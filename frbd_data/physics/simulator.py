@@ -569,9 +569,8 @@ def _step_size(b, op, opts, rig, dlist, qs, lin, cehl, fs_hz) -> dict:
     else:
         m = m_rule
     # multirate: fine substeps near a defect; their number from the rule's own coarse step, so
-    # that halving dt_s halves both steps (the convergence check)
-    # (at least 2: the stability refinement of the kernel halves the step)
-    n_sub = max(2, math.ceil(1.0 / (m_rule * fs_hz) / dt_edge)) if opts.multirate else 1
+    # that halving dt_s halves both steps (the convergence check); 1: the coarse step resolves it
+    n_sub = max(1, math.ceil(1.0 / (m_rule * fs_hz) / dt_edge)) if opts.multirate and dlist else 1
     return {
         "m": m,
         "dt_s": 1.0 / (m * fs_hz),
@@ -735,21 +734,27 @@ def _run_v2(
     """Assemble the v2 kernel's extra arguments and run it; returns its outputs and a dict of
     what it used (for the metadata)."""
     n_sub = step["n_sub"]
-    dt_f = dt / n_sub
-    phi = np.array([_transition(w, z, dt) for w, z in zip(lin["w"], lin["zeta"], strict=True)])
-    phi_f = np.array([_transition(w, z, dt_f) for w, z in zip(lin["w"], lin["zeta"], strict=True)])
-    xh, xf = 0.5 * lin["w"] * dt, 0.5 * lin["w"] * dt_f
+    # step kinds: 0 coarse, 1 a ball at a defect edge (the edge rule), 2 half steps (ring-down,
+    # stiffened ring modes); an edge the coarse step already resolves needs no refinement
+    edge_refine = n_sub > 1
+    nsub_k = np.array([1, max(n_sub, 2), 2], np.int64)
+    phi_k = np.array(
+        [[_transition(w, z, dt / k) for w, z in zip(lin["w"], lin["zeta"], strict=True)] for k in nsub_k]
+    ).reshape(3, lin["w"].size, 4)
+    xh = 0.5 * lin["w"] * dt
     if np.any(xh >= 1.2):
         raise FrbdError(
             "a ring mode is too stiff for the time step; lower max_mode_hz or give a smaller dt_s"
         )
-    corr, corr_f = np.tan(xh) / xh, np.tan(xf) / xf
+    corr_k = np.array([np.tan(xh / k) / (xh / k) for k in nsub_k])
     # refinement windows: the defect's half length plus two coarse steps of relative motion
     typ, arc, half = defs[0], defs[8], defs[3]
     w_rel = {OUTER: omega * cage_ratio, INNER: omega * abs(1.0 - cage_ratio), BALL: omega * abs(spin_ratio)}
     refcos = np.array(
         [
             math.cos(min(1.1 * half[k] / arc[k] + 2.5 * dt * w_rel[int(typ[k])], 0.5 * math.pi))
+            if edge_refine
+            else 2.0  # never
             for k in range(len(typ))
         ]
     )
@@ -765,19 +770,19 @@ def _run_v2(
     w0 = omega * cage_ratio * (1.0 - s0) if op.ramp_s <= 0 else 0.0
     beta = np.arange(b.n_balls) * 2.0 * math.pi / b.n_balls
     acc, rec_force, rec_cage, rec_shaft, n_ref = _INTEGRATOR_V2(
-        n_steps, dt, n_sub, rec_every, rig.shaft_mass_kg, 0.0, -total_radial, 0.0, y_s0,
-        phi, corr, phi_f, corr_f, lin_minv, q0, sens_w,
+        n_steps, dt, nsub_k, rec_every, rig.shaft_mass_kg, 0.0, -total_radial, 0.0, y_s0,
+        phi_k, corr_k, lin_minv, q0, sens_w,
         omega, op.ramp_s, cage_ratio, spin_ratio, -0.5 * math.pi, np.cos(beta), np.sin(beta), slip, slip_dt,
         bs.k_total, r0, a0, qs.axial_displacement_m, kappa, film, cehl, eta_over_omega,
         lin["n_outer"], lin["n_inner"], lin["i_outer"], lin["i_inner"],
         *defs, gate, phase, refcos,
-        f_unb, 0.0, opts.runout_um * 1e-6, 0.0, k_sup, c_sup,
+        f_unb, 0.0, 0.5 * opts.settle_s, opts.runout_um * 1e-6, 0.0, k_sup, c_sup,
         1 if opts.cage == "traction" else 0, cage_inertia_kg_m2(b), mu_lim, s_c, drag, pitch, w0,
         lin["w"] ** 2, (STABILITY_OMEGA_DT / dt) ** 2,
-        int(math.ceil(_refine_hold_s(lin, opts) / dt)),
+        int(math.ceil(_refine_hold_s(lin, opts) / dt)) if edge_refine else 0,
     )  # fmt: skip
     info = {
-        "fine_substeps": n_sub,
+        "fine_substeps": int(nsub_k[1]) if edge_refine else 1,
         "refined_step_fraction": n_ref / max(n_steps, 1),
         "unbalance_force_n": f_unb,
         "unbalance_mass_kg": m_unb,
