@@ -111,10 +111,11 @@ def test_v2_kernel_matches_slow_reference_ode(monkeypatch, races, model, rig, to
     step (a quarter at half the step) and small at half the default step."""
     from reference_model_v2 import reference_integrate_v2
 
+    # r 0.05 mm: the edge needs 3 fine steps per coarse one
     kw = dict(
         bearing=B, operating=Operating(slip=0.0), defects=Spall("outer", 0.3, 0.4, 0.05, angle_deg=15),
         duration_s=0.012, fs_hz=12_000, seed=0, outputs=True, sensor=QUIET, rig=rig,
-    )  # fmt: skip  (r 0.05 mm: the edge needs 3 fine steps per coarse one)
+    )  # fmt: skip
     errors = []
     for m in (8, 16):  # the step rule's own coarse step and half of it
         opts = ModelOptions(races, settle_s=0.0, max_mode_order=2, dt_s=1 / (m * 12_000), **model)
