@@ -578,11 +578,9 @@ def test_cwru_orders_samples_and_labels(cwru_built, cwru_picks, cwru_dir):
 def test_cwru_diagnose_a_signal_of_the_build_as_its_file(cwru_built, cwru_picks, cwru_dir):
     de_file = cwru_picks.loc["DE", "file"]
     rec_id = cwru_built.metadata.set_index("source_file").loc[de_file, "recording_id"].iloc[0]
-    code, out, err = run(
-        ["diagnose", cwru_built.path, "--signal", rec_id, "--json"]
-    )  # its sensor at the fault
+    code, out, err = run(["diagnose", cwru_built.path, "--signal", f"{rec_id}/DE", "--json"])
     assert code == 0, err
-    d = json.loads(out)
+    d = json.loads(out)  # one signal: the rules alone, as the file's DE channel
     code, out, err = run(["diagnose", cwru_dir / de_file, "--channel", "DE", "--json"])
     assert code == 0, err
     f = json.loads(out)
@@ -591,6 +589,15 @@ def test_cwru_diagnose_a_signal_of_the_build_as_its_file(cwru_built, cwru_picks,
         and d["truth"] == f["truth"] == ELEMENT[cwru_picks.loc["DE", "element"]]
     )
     assert d["prediction"] == f["prediction"] and d["rule"] == f["rule"]
+    # the recording: every signal of it, as the whole file
+    code, out, err = run(["diagnose", cwru_built.path, "--signal", rec_id, "--json"])
+    assert code == 0, err
+    m = json.loads(out)
+    code, out, err = run(["diagnose", cwru_dir / de_file, "--json"])
+    assert code == 0, err
+    fm = json.loads(out)
+    assert (m["prediction"], m["faulty_bearing"]) == (fm["prediction"], fm["faulty_bearing"])
+    assert m["channels"] == fm["channels"] and m["faulty_bearing"] == "DE"
     code, out, err = run(["diagnose", cwru_built.path, "--signal", rec_id, "--channel", "FE"])
     assert code == 0, err
     assert "truth: normal for 6203-2RS at motor_bearing_nde (sensor at a healthy bearing; machine:" in out
