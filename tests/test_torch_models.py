@@ -281,3 +281,39 @@ def test_augment_changes_training_and_stays_deterministic(windows):
     assert not np.array_equal(a.predict_proba(small), c.predict_proba(small))
     with pytest.raises(FrbdError, match="augment"):
         tm.CnnRawModel(augment="yes").fit(small)
+
+
+def test_coral_loss_is_the_covariance_distance():
+    from classify.models.neural import coral_loss
+
+    rng = np.random.default_rng(0)
+    a = torch.from_numpy(rng.standard_normal((200, 3)))
+    assert float(coral_loss(a, a)) == 0.0
+    b = a * 2.0  # covariance x4: ||3 C||_F^2 / (4 * 9)
+    ca = np.cov(a.numpy(), rowvar=False)
+    assert float(coral_loss(a, b)) == pytest.approx(float(np.sum((3 * ca) ** 2)) / 36.0, rel=1e-9)
+
+
+def test_deep_coral_aligns_the_target_features(windows):
+    """coral_weight > 0 with target windows: the penultimate features of the target move closer, in
+    covariance, to the source's than without it; the target's labels are not read."""
+    from classify.models import neural as tm
+    from classify.models.neural import coral_loss
+
+    rng = np.random.default_rng(1)
+    X = windows.X
+    target = Windows(X=X + 3.0 * X.std() * rng.standard_normal(X.shape), meta=windows.meta.drop(columns=["fault_type"]))
+
+    def distance(m):
+        net = m.net_.eval()
+        with torch.no_grad():
+            hs = net[:-1](torch.from_numpy(m._apply_stats(m._features(windows.X, windows.meta))))
+            ht = net[:-1](torch.from_numpy(m._apply_stats(m._features(target.X, target.meta))))
+        return float(coral_loss(hs, ht))
+
+    plain = tm.CnnEnvelopeModel(**FAST).fit(windows, target=target)  # coral_weight 0: target unused
+    coral = tm.CnnEnvelopeModel(**FAST, coral_weight=10.0).fit(windows, target=target)
+    assert plain.coral_ is None and coral.coral_["n_target_windows"] == len(target)
+    assert distance(coral) < distance(plain)
+    assert "deep CORAL" in coral.explain()
+    assert type(coral).from_state(coral.get_state()).coral_ == coral.coral_

@@ -37,7 +37,7 @@ from torch import nn
 
 from frbd_data.errors import FrbdError
 
-__all__ = ["CnnEnvelopeModel", "CnnRawModel", "STATE_VERSION"]
+__all__ = ["CnnEnvelopeModel", "CnnRawModel", "STATE_VERSION", "coral_loss"]
 
 #: Version of the dict written by ``get_state``; ``from_state`` refuses other versions.
 STATE_VERSION = 1
@@ -216,6 +216,18 @@ def _envelope_net(n_orders: int, n_classes: int) -> nn.Module:
     )
 
 
+def coral_loss(source: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Deep CORAL loss (Sun & Saenko 2016): ``||C_s - C_t||_F^2 / (4 d^2)`` of the feature
+    covariances of a source and a target batch (rows: samples, columns: d features)."""
+    d = source.shape[1]
+
+    def cov(x: torch.Tensor) -> torch.Tensor:
+        xc = x - x.mean(dim=0, keepdim=True)
+        return xc.T @ xc / max(x.shape[0] - 1, 1)
+
+    return ((cov(source) - cov(target)) ** 2).sum() / (4.0 * d * d)
+
+
 # ---- validation split --------------------------------------------------------------------
 def grouped_validation_split(
     y: np.ndarray, groups: np.ndarray, val_fraction: float, rng: np.random.Generator
@@ -260,6 +272,7 @@ class _TorchWindowModel:
         "window",
         "n_threads",
         "augment",
+        "coral_weight",
     )
 
     def __init__(
@@ -275,9 +288,11 @@ class _TorchWindowModel:
         window: int | None = None,
         n_threads: int = 2,
         augment: bool = False,
+        coral_weight: float = 0.0,
     ) -> None:
         self.seed = seed
         self.augment = augment
+        self.coral_weight = coral_weight
         self.max_epochs = max_epochs
         self.batch_size = batch_size
         self.lr = lr
@@ -323,7 +338,7 @@ class _TorchWindowModel:
             isinstance(self.patience, (int, np.integer)) and self.patience >= 1,
             f"patience must be an int >= 1 epochs, got {self.patience!r}",
         )
-        for p in ("lr", "weight_decay", "val_fraction"):
+        for p in ("lr", "weight_decay", "val_fraction", "coral_weight"):
             v = getattr(self, p)
             need(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0, f"{p} must be >= 0, got {v!r}")
         need(self.lr > 0, f"lr must be > 0, got {self.lr!r}")
@@ -356,7 +371,7 @@ class _TorchWindowModel:
     _META: ClassVar[tuple[str, ...]] = ()
 
     # -- fitting
-    def fit(self, windows: Any, y: Any = None) -> _TorchWindowModel:
+    def fit(self, windows: Any, y: Any = None, *, target: Any = None) -> _TorchWindowModel:
         """Train the network on windows.
 
         Parameters
@@ -366,6 +381,11 @@ class _TorchWindowModel:
             groups of the validation split), ``fs`` and ``speed_rpm``.
         y : array-like of shape (n_windows,), optional
             Labels; default ``windows.meta["fault_type"]``.
+        target : Windows, optional
+            Unlabelled windows of a target domain (their labels are not read): with
+            ``coral_weight`` > 0, deep CORAL (Sun & Saenko 2016) adds to the loss of every batch
+            ``coral_weight`` times the distance between the covariances of the penultimate
+            features of the source batch and of a random target batch.
 
         Returns
         -------
@@ -403,10 +423,17 @@ class _TorchWindowModel:
         F = self._features(X, meta)
         self._fit_stats(F[tr])
         Z = self._apply_stats(F)
+        Zt = None
+        if target is not None and float(self.coral_weight) > 0:
+            Xt, meta_t = _check_windows(self.name, target, self._META)
+            if Xt.shape[1] != X.shape[1]:
+                raise FrbdError(f"{self.name}: target windows have {Xt.shape[1]} samples, the training windows {X.shape[1]}")
+            Zt = self._apply_stats(self._features(Xt, meta_t))
         with _torch_settings(self.n_threads):
             torch.manual_seed(int(self.seed))
             net = self._build_net(classes.size)
-            self._train(net, Z, y_idx, tr, va, rng)
+            self._train(net, Z, y_idx, tr, va, rng, target=Zt)
+        self.coral_ = None if Zt is None else {"weight": float(self.coral_weight), "n_target_windows": int(Zt.shape[0])}
         self.net_ = net
         self.n_train_, self.n_val_ = int(tr.size), int(va.size)
         self.n_val_groups_ = int(np.unique(groups[va].astype(str)).size)
@@ -431,9 +458,10 @@ class _TorchWindowModel:
         pass
 
     def _train(
-        self, net: nn.Module, Z: np.ndarray, y_idx: np.ndarray, tr: np.ndarray, va: np.ndarray, rng
+        self, net: nn.Module, Z: np.ndarray, y_idx: np.ndarray, tr: np.ndarray, va: np.ndarray, rng, target=None
     ) -> None:
         Zt = torch.from_numpy(np.ascontiguousarray(Z))
+        Tt = None if target is None else torch.from_numpy(np.ascontiguousarray(target))
         yt = torch.from_numpy(y_idx.astype(np.int64))
         opt = torch.optim.Adam(net.parameters(), lr=float(self.lr), weight_decay=float(self.weight_decay))
         loss_fn = nn.CrossEntropyLoss()
@@ -453,8 +481,14 @@ class _TorchWindowModel:
                 if self.augment:
                     xb = self._augment(xb, rng)
                 opt.zero_grad(set_to_none=True)
-                out = net(xb)
-                loss = loss_fn(out, yb)
+                if Tt is None:
+                    out = net(xb)
+                    loss = loss_fn(out, yb)
+                else:
+                    h = net[:-1](xb)
+                    out = net[-1](h)
+                    tb = Tt[torch.from_numpy(rng.integers(0, Tt.shape[0], size=max(2, idx.numel())))]
+                    loss = loss_fn(out, yb) + float(self.coral_weight) * coral_loss(h, net[:-1](tb))
                 loss.backward()
                 opt.step()
                 tot_loss += float(loss.detach()) * idx.numel()
@@ -617,6 +651,11 @@ class _TorchWindowModel:
             f"stopped after {self.n_epochs_} of at most {self.max_epochs} epochs ({self.stopped_by_}); "
             f"weights of epoch {self.best_epoch_} kept; {self.train_s_:.1f} s",
         ]
+        c = getattr(self, "coral_", None)
+        if c:
+            lines.append(
+                f"deep CORAL during training: weight {c['weight']:g}, {c['n_target_windows']} unlabelled target windows"
+            )
         a = getattr(self, "adaptation_", None)
         if a:
             lines.append(
@@ -670,6 +709,7 @@ class _TorchWindowModel:
                 "n_val": self.n_val_,
                 "n_val_groups": self.n_val_groups_,
                 "train_s": self.train_s_,
+                "coral": getattr(self, "coral_", None),
             },
             "adaptation": getattr(self, "adaptation_", None),
             "state_dict": buf.getvalue(),
@@ -706,6 +746,7 @@ class _TorchWindowModel:
             model.n_val_groups_ = int(tr["n_val_groups"])
             model.n_epochs_ = len(model.history_)
             model.train_s_ = float(tr["train_s"])
+            model.coral_ = tr.get("coral")
             model._set_training_summary()
             if state.get("adaptation"):
                 model.adaptation_ = dict(state["adaptation"])
@@ -849,9 +890,11 @@ class CnnEnvelopeModel(_TorchWindowModel):
         n_orders: int = 384,
         highpass_fraction: float = 0.1,
         augment: bool = False,
+        coral_weight: float = 0.0,
     ) -> None:
         super().__init__(
             augment=augment,
+            coral_weight=coral_weight,
             seed=seed,
             max_epochs=max_epochs,
             batch_size=batch_size,
