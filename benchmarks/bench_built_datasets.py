@@ -69,7 +69,7 @@ def machine_level(built) -> dict:
     from classify.evaluation.machines import evaluate_machines
     from frbd_data.recordings.machine import machines_of_built
 
-    items = [m for m in machines_of_built(built.iter_signals()) if getattr(m, "ok", True)]
+    items = [m for m in machines_of_built(built.iter_recordings()) if getattr(m, "ok", True)]
     ev = evaluate_machines(items, resample_hz=12_000.0)
     d = ev.to_dict()
     return {

@@ -720,3 +720,17 @@ def test_evaluate_a_build_as_machines(synthetic):
     assert code == 0, err
     m = json.loads(out)
     assert (m["prediction"], m["faulty_bearing"]) == ("outer", "tb") and m["channels"] == ["tb", "sb", "base"]
+
+
+def test_iter_recordings_groups_the_signals_of_each_recording(syn):
+    groups = list(syn.iter_recordings())
+    first_seen = list(dict.fromkeys(sid.split("/")[0] for sid in syn.signal_ids))
+    ids = [sorted(s.signal_id for s in g) for g in groups]
+    assert ids == [sorted(sid for sid in syn.signal_ids if sid.startswith(f"{r}/")) for r in first_seen]
+    from frbd_data.recordings.machine import machines_of_built
+
+    # recordings given as lists need not be stored together: interleaved signals stay apart
+    by = {g[0].signal_id.split("/")[0]: g for g in groups}
+    h, o = by["healthy"], by["outer"]
+    out = list(machines_of_built([[o[0], o[1]], [h[0]], [o[2]]]))
+    assert [m.machine_id for m in out] == ["syn_rig/outer", "syn_rig/healthy", "syn_rig/outer"]

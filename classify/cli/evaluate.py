@@ -550,7 +550,7 @@ def _machines(ds, root, datasets_root, where, progress, fail_fast, resample_hz):
         def items():
             from frbd_data.recordings.machine import _built_recording_id
 
-            for item in machines_of_built(built.iter_signals()):
+            for item in machines_of_built(built.iter_recordings()):
                 if getattr(item, "ok", True):
                     yield item
                 else:  # a recording with a signal that cannot be diagnosed: one failed row

@@ -184,7 +184,7 @@ def _built_machine(file: Path, bearing, speed_rpm, fs_hz, signal, where, root):
             "--bearing and --rpm apply to one signal: give its signal id with --signal, or --channel"
         )
     one = open_built(file, root=root, where=[*list(where or ()), f"recording_id={rids[0]}"])
-    for item in machines_of_built(one.iter_signals()):
+    for item in machines_of_built(one.iter_recordings()):
         if not getattr(item, "ok", True):
             raise FrbdError(f"signal {item.signal_id}: {item.error}")
         return item

@@ -704,22 +704,41 @@ class BuiltDataset:
 
         Never raises for one signal; the samples of one signal at a time are in memory.
         """
-        for i, sid in enumerate(self._ids):
-            lab = self.labels.iloc[i]
-            row = _plain_row(self.metadata.iloc[i])
-            base = {
-                "signal_id": sid,
-                "truth": str(lab["truth"]),
-                "scoring_group": str(lab["scoring_group"]),
-                "machine_fault_type": str(lab["machine_fault_type"]),
-                "row": row,
-                "dataset": self.name,
-                "extra": _label_extra(sid, row, lab),
-            }
-            try:
-                yield BuiltSignal(**base, recording=self._read(i))
-            except SignalError as exc:
-                yield BuiltSignal(**base, error=exc.reason)
+        for i in range(len(self._ids)):
+            yield self._signal(i)
+
+    def iter_recordings(self) -> Iterator[list[BuiltSignal]]:
+        """The selected signals grouped by ``recording_id`` (the recordings in the order they first
+        appear, their signals in stored order), one recording at a time: what a machine-level
+        diagnosis reads (:func:`~frbd_data.recordings.machine.machines_of_built`)."""
+        meta = self.metadata
+        if "recording_id" in meta:
+            rids = meta["recording_id"].astype(str).tolist()
+        else:
+            rids = [sid.rsplit("/", 1)[0] for sid in self._ids]
+        groups: dict[str, list[int]] = {}
+        for i, rid in enumerate(rids):
+            groups.setdefault(rid, []).append(i)
+        for idx in groups.values():
+            yield [self._signal(i) for i in idx]
+
+    def _signal(self, i: int) -> BuiltSignal:
+        sid = self._ids[i]
+        lab = self.labels.iloc[i]
+        row = _plain_row(self.metadata.iloc[i])
+        base = {
+            "signal_id": sid,
+            "truth": str(lab["truth"]),
+            "scoring_group": str(lab["scoring_group"]),
+            "machine_fault_type": str(lab["machine_fault_type"]),
+            "row": row,
+            "dataset": self.name,
+            "extra": _label_extra(sid, row, lab),
+        }
+        try:
+            return BuiltSignal(**base, recording=self._read(i))
+        except SignalError as exc:
+            return BuiltSignal(**base, error=exc.reason)
 
     def recordings(self) -> Iterator[Recording]:
         """Every selected signal as a Recording, one at a time; the first that cannot be diagnosed

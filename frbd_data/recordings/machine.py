@@ -109,7 +109,9 @@ class Machine:
                 loc = str(s.sensor_location or "")
                 known = loc not in ("", "unknown")
                 return f"{loc}|{s.bearing.name}" if known else f"channel:{s.channel}"
-        raise FrbdError(f"machine {self.machine_id!r} has no channel {channel!r}; channels: {', '.join(self.channels)}")
+        raise FrbdError(
+            f"machine {self.machine_id!r} has no channel {channel!r}; channels: {', '.join(self.channels)}"
+        )
 
     @property
     def bearing_sensors(self) -> tuple[Recording, ...]:
@@ -164,7 +166,9 @@ class Machine:
             return "normal"
         if self.fault_channel is None:
             return self.fault_type if len(self.bearing_sensors) == 1 else "unknown"
-        return self.fault_type if self.bearing_key(channel) == self.bearing_key(self.fault_channel) else "normal"
+        return (
+            self.fault_type if self.bearing_key(channel) == self.bearing_key(self.fault_channel) else "normal"
+        )
 
     def without_samples(self) -> Machine:
         return replace(self, sensors=tuple(s.without_samples() for s in self.sensors))
@@ -278,10 +282,14 @@ def _bearing_location(location: str) -> bool:
 
 
 def machines_of_built(signals: Iterable) -> Iterator:
-    """Group the signals of a bearing-datasets build (:meth:`BuiltDataset.iter_signals`, in
-    recording order) into machines: one per ``recording_id``, each signal at the bearing its
-    ``sensor_location`` names (with its own fault orders), the others witnesses. A recording whose
-    only sensors sit at no bearing is one bearing: the one whose fault orders its signals carry.
+    """Group the signals of a bearing-datasets build into machines: one per ``recording_id``, each
+    signal at the bearing its ``sensor_location`` names (with its own fault orders), the others
+    witnesses. A recording whose only sensors sit at no bearing is one bearing: the one whose fault
+    orders its signals carry.
+
+    ``signals`` is :meth:`BuiltDataset.iter_recordings` (lists of one recording's signals), or any
+    iterable of signals in which each recording's signals are consecutive
+    (:meth:`BuiltDataset.iter_signals` of a build stored by recording).
 
     Yields a :class:`Machine` per recording, or, for a recording with a signal that cannot be
     diagnosed, that signal's ``BuiltSignal`` (``ok`` False, with its reason), so that the caller
@@ -289,7 +297,15 @@ def machines_of_built(signals: Iterable) -> Iterator:
     """
     group: list = []
     current = None
-    for s in signals:
+    for item in signals:
+        if isinstance(item, list):  # one recording's signals (iter_recordings)
+            if group:
+                yield _built_group(group)
+                group, current = [], None
+            if item:
+                yield _built_group(item)
+            continue
+        s = item
         rid = _built_recording_id(s)
         if group and rid != current:
             yield _built_group(group)
