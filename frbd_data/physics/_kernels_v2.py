@@ -193,11 +193,18 @@ def integrate_v2(
     mean_rate = 0.0
     ir = 0
     n_refined = 0
+    any_window = False
+    for d in range(n_def):
+        if def_refcos[d] <= 1.0:
+            any_window = True
     hold_left = 0
     t = 0.0
     dtk = dt_s
     h = 0.5 * dt_s
     kind = 0
+    phi_cur = phi_k[0].copy()  # the current kind's transition and correction (work copies)
+    corr_cur = corr_k[0].copy()
+    rc0, rc1, rc2, rc3, rc4, rc5 = rot[0, 0], rot[0, 1], rot[0, 2], rot[0, 3], rot[0, 4], rot[0, 5]
     step = 0
     sub = 0
     nsub_cur = 1
@@ -222,9 +229,9 @@ def integrate_v2(
             for i in range(n_lin):
                 qi = q[i]
                 vi = v[i] + h * gen[i] * lin_minv[i]
-                q[i] = phi_k[kind, i, 0] * qi + phi_k[kind, i, 1] * vi
-                v[i] = phi_k[kind, i, 2] * qi + phi_k[kind, i, 3] * vi
-                qc[i] = corr_k[kind, i] * q[i]
+                q[i] = phi_cur[i, 0] * qi + phi_cur[i, 1] * vi
+                v[i] = phi_cur[i, 2] * qi + phi_cur[i, 3] * vi
+                qc[i] = corr_cur[i] * q[i]
                 vp[i] = v[i] + h * gen[i] * lin_minv[i]
             vpx = vxs + h * ux * inv_ms
             vpy = vys + h * uy * inv_ms
@@ -243,12 +250,12 @@ def integrate_v2(
                     sphi = math.sin(spin_ratio * theta)
             else:
                 if need_shaft:
-                    tmp = ct * rot[kind, 2] - st * rot[kind, 3]
-                    st = st * rot[kind, 2] + ct * rot[kind, 3]
+                    tmp = ct * rc2 - st * rc3
+                    st = st * rc2 + ct * rc3
                     ct = tmp
                 if has_ball:
-                    tmp = cphi * rot[kind, 4] - sphi * rot[kind, 5]
-                    sphi = sphi * rot[kind, 4] + cphi * rot[kind, 5]
+                    tmp = cphi * rc4 - sphi * rc5
+                    sphi = sphi * rc4 + cphi * rc5
                     cphi = tmp
             if cage_dyn == 0:
                 if exact:
@@ -256,8 +263,8 @@ def integrate_v2(
                     cc = math.cos(psi_c)
                     sc = math.sin(psi_c)
                 else:
-                    tmp = cc * rot[kind, 0] - sc * rot[kind, 1]
-                    sc = sc * rot[kind, 0] + cc * rot[kind, 1]
+                    tmp = cc * rc0 - sc * rc1
+                    sc = sc * rc0 + cc * rc1
                     cc = tmp
             else:
                 dpsi = w_c * dtk
@@ -416,8 +423,8 @@ def integrate_v2(
                 gen[ii] -= fr * cn[n]
                 gen[ii + 1] -= fr * sn[n]
         # ---- the cage: traction of the loaded balls against the drag (implicit in omega) ----
-        w_kin = cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
         if cage_dyn != 0 and (step > 0 or sub > 0):
+            w_kin = cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
             if w_kin > 0.0:
                 s_rr = 1.0 - w_c / w_kin
                 mu, dmu = _traction(s_rr, trac_mu, trac_sc)
@@ -426,7 +433,6 @@ def integrate_v2(
                 w_c += dtk * torque / (cage_inertia + dtk * dtdw)
             else:
                 w_c = 0.0
-        cage_now = (w_c if cage_dyn != 0 else w_kin) + mean_rate * inv_slip_dt / nb
         # ---- second half kick; end of a coarse step: record --------------------------------
         if step > 0 or sub > 0:
             ux = fx + fx_shaft
@@ -454,7 +460,8 @@ def integrate_v2(
             if step % rec_every == 0 and ir < n_rec:
                 for j in range(nb):
                     rec_force[ir, j] = ball_force[j]
-                rec_cage[ir] = cage_now
+                w_rec = w_c if cage_dyn != 0 else cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
+                rec_cage[ir] = w_rec + mean_rate * inv_slip_dt / nb
                 rec_shaft[ir, 0] = xs
                 rec_shaft[ir, 1] = ys
                 ir += 1
@@ -464,7 +471,7 @@ def integrate_v2(
         for i in range(n_lin):
             v_start[i] = v[i]
         refine = False
-        for d in range(n_def):
+        for d in range(n_def if any_window else 0):
             typ = def_type[d]
             if typ == OUTER or typ == INNER:
                 cd = def_cos[d]
@@ -509,7 +516,12 @@ def integrate_v2(
             # contacts see the same positions and nothing rings at the switch
             for i in range(n_lin):
                 q[i] *= corr_k[kind_prev, i] / corr_k[kind, i]
-        dtk = dt_s / nsub_cur
-        h = 0.5 * dtk
+                corr_cur[i] = corr_k[kind, i]
+                for c in range(4):
+                    phi_cur[i, c] = phi_k[kind, i, c]
+            dtk = dt_s / nsub_cur
+            h = 0.5 * dtk
+            rc0, rc1, rc2 = rot[kind, 0], rot[kind, 1], rot[kind, 2]
+            rc3, rc4, rc5 = rot[kind, 3], rot[kind, 4], rot[kind, 5]
         sub = 1
     return acc, rec_force, rec_cage, rec_shaft, n_refined
