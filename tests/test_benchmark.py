@@ -139,7 +139,9 @@ def test_quick_results_schema(quick):
     assert "mean ± std" in stdout and "sim_to_real [cwru_fe]" in stdout
     # the CWRU reporting groups of evaluation.reporting_groups, e.g. the drive-end 12 kHz fault records
     s2r = next(
-        r for r in rows if r["scenario"] == "sim_to_real" and r["classifier"] == "rules" and r["target"] == "cwru_de"
+        r
+        for r in rows
+        if r["scenario"] == "sim_to_real" and r["classifier"] == "rules" and r["target"] == "cwru_de"
     )
     de12 = next(g for g in s2r["groups"] if g["group"].startswith("DE 12 kHz all fault records"))
     assert de12["n"] == len(QUICK_RECORDS) - 1
@@ -156,7 +158,11 @@ def test_quick_targets_normal_half_and_da(quick):
     assert {f for t, f in recs if t == "cwru_fe"} == {f"{n}.mat" for n in QUICK_FE_RECORDS}
     assert recs["cwru_fe", "97.mat"]["recording_id"] == "cwru/97/FE"
     assert recs["cwru_de", "97.mat"]["recording_id"] == "cwru/97/DE"
-    assert all(r["bearing_id"].startswith("cwru/FE/") for (t, f), r in recs.items() if t == "cwru_fe" and f != "97.mat")
+    assert all(
+        r["bearing_id"].startswith("cwru/FE/")
+        for (t, f), r in recs.items()
+        if t == "cwru_fe" and f != "97.mat"
+    )
     # 97.mat has 243,938 samples at 48 kHz (5.08 s): its second half gives two 1 s windows
     assert res["normal_part"] == [0.5, 1.0]
     assert recs["cwru_de", "97.mat"]["n_windows"] == recs["cwru_fe", "97.mat"]["n_windows"] == 2
@@ -275,7 +281,10 @@ def test_quick_report_files(quick):
     unc = {r["classifier"] for r in res["results"] if r["scenario"] == "sim_to_real_uncalibrated"}
     assert unc == {"tree", "logistic", "forest", "svm"}
     names = res["corpora"]
-    assert names["sim_to_real_cwru_de_s0"]["config_sha256"] != names["sim_to_real_uncalibrated_s0"]["config_sha256"]
+    assert (
+        names["sim_to_real_cwru_de_s0"]["config_sha256"]
+        != names["sim_to_real_uncalibrated_s0"]["config_sha256"]
+    )
 
 
 @needs_quick
@@ -341,7 +350,13 @@ def test_fan_end_target_is_the_25_fe_records_and_97_on_its_fe_channel():
     cfg, _, _ = load_benchmark_config(CONFIG)
     t = cfg.targets["cwru_fe"]
     recs = load_real(
-        CWRU, None, resample_hz=12_000, max_duration_s=0.1, progress=False, fault_end=t.fault_end, channel=t.channel
+        CWRU,
+        None,
+        resample_hz=12_000,
+        max_duration_s=0.1,
+        progress=False,
+        fault_end=t.fault_end,
+        channel=t.channel,
     )
     faults = [r for r in recs if r.fault_type != "normal"]
     fe12 = cwru_select(fault_end="FE", fs_hz=12_000.0, element=lambda e: e != "normal")
@@ -353,7 +368,9 @@ def test_fan_end_target_is_the_25_fe_records_and_97_on_its_fe_channel():
 @needs_cwru(97)
 def test_normal_part_keeps_that_part_of_the_normal_record_only():
     whole = load_real(CWRU, [97], resample_hz=12_000, max_duration_s=None, progress=False)[0]
-    half = load_real(CWRU, [97], resample_hz=12_000, max_duration_s=None, progress=False, normal_part=(0.5, 1.0))[0]
+    half = load_real(
+        CWRU, [97], resample_hz=12_000, max_duration_s=None, progress=False, normal_part=(0.5, 1.0)
+    )[0]
     assert half.extra["part"] == [0.5, 1.0]
     assert abs(half.n_samples - whole.n_samples / 2) <= 2
 
@@ -366,7 +383,14 @@ def test_evaluate_accepts_the_benchmark_model_file(quick, tmp_path):
     for n in (105, 130, 118):
         shutil.copy(CWRU / f"{n}.mat", root / f"{n}.mat")
     code, stdout, stderr = run(
-        ["evaluate", "cwru", root, "--classifier", out / "models" / "sim_to_real_cwru_de_logistic.skops", "--json"]
+        [
+            "evaluate",
+            "cwru",
+            root,
+            "--classifier",
+            out / "models" / "sim_to_real_cwru_de_logistic.skops",
+            "--json",
+        ]
     )
     assert code == 0, stderr
     d = json.loads(stdout)
@@ -494,7 +518,10 @@ def test_unknown_key_is_one_line_with_close_match(tmp_path):
     p = write_config(tmp_path, sim_to_rael={"config": "x.yaml"})
     line = assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "unknown key sim_to_rael")
     assert "sim_to_real" in line
-    p = write_config(tmp_path, targets={"cwru_de": {"fault_end": "DE", "sim_to_real": {"config": "x.yaml"}, "chanel": "DE"}})
+    p = write_config(
+        tmp_path,
+        targets={"cwru_de": {"fault_end": "DE", "sim_to_real": {"config": "x.yaml"}, "chanel": "DE"}},
+    )
     assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "unknown key targets.cwru_de.chanel")
     p = write_config(tmp_path, targets=None)
     assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "sim_to_real: missing")

@@ -204,7 +204,9 @@ def test_randomise_writes_transfer_path_axes_around_the_fit(tmp_path):
     assert axes["sensor.resonances_hz.0"]["high"] == pytest.approx(f0 * s["resonances_hz"], rel=1e-4)
     assert axes["sensor.damping_ratios.0"]["low"] == pytest.approx(z0 / s["damping_ratios"], rel=1e-4)
     assert axes["sensor.weights.0"]["high"] == pytest.approx(w0 * s["weights"], rel=1e-4)
-    assert "sensor.resonances_hz.0" not in calibrate(_resonant_recording(), n_resonances=1).to_fragment()["axes"]
+    assert (
+        "sensor.resonances_hz.0" not in calibrate(_resonant_recording(), n_resonances=1).to_fragment()["axes"]
+    )
     # merged into a sweep, every simulated case draws its own transfer path inside those ranges
     raw = yaml.safe_load((ROOT / "configs" / "cwru_dr.yaml").read_text())
     merged = apply_calibration(raw, write_fragment(cal, tmp_path / "dr.yaml"))

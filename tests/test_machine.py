@@ -300,3 +300,37 @@ def test_a_trained_classifier_diagnoses_each_bearing_on_its_own_sensor():
     d = MachineDiagnoser(Loud()).diagnose(m)
     assert (d.prediction, d.faulty_bearing) == ("outer", "DE") and d.bearing("FE").verdict == "normal"
     assert d.bearing("DE").probabilities["outer"] > 0.5 and d.rule == "loud"
+
+
+def test_a_model_that_needs_target_windows_adapts_to_what_it_evaluates():
+    """The contract of the DA models (frbd benchmark's sim_to_real_da): adapted again, without labels,
+    to the windows of the recordings (or the bearings' sensors) it is evaluated on."""
+    from classify.evaluation.evaluate import evaluate_recordings
+
+    seen = []
+
+    class NeedsTarget:
+        name = "da"
+        classes_ = np.array(["normal", "outer"])
+        needs_target_windows = True
+
+        def __init__(self, offset=None):
+            self.offset = offset
+
+        def adapted(self, windows):
+            seen.append(len(windows.X))
+            return NeedsTarget(offset=float(np.sqrt((windows.X**2).mean())))
+
+        def predict_proba(self, w):
+            assert self.offset is not None, "used without adaptation"
+            rms = np.sqrt((np.asarray(w.X) ** 2).mean(axis=1))
+            p = (rms > self.offset).astype(float)
+            return np.column_stack([1 - p, p])
+
+    s = 3.0
+    m = two_bearing_machine(noise(s, 1) * 50, noise(s, 2), noise(s, 3), "outer", "DE")
+    d = evaluate_machines([m], classifier=NeedsTarget()).results[0]
+    assert seen == [6]  # the 3 windows of each of the two bearings' sensors, not the witness
+    assert (d.prediction, d.faulty_bearing) == ("outer", "DE")
+    ev = evaluate_recordings([m.sensors[0], m.sensors[1]], classifier=NeedsTarget())
+    assert seen[-1] == 6 and ev.table["prediction"].tolist() == ["outer", "normal"]

@@ -302,7 +302,9 @@ def test_deep_coral_aligns_the_target_features(windows):
 
     rng = np.random.default_rng(1)
     X = windows.X
-    target = Windows(X=X + 3.0 * X.std() * rng.standard_normal(X.shape), meta=windows.meta.drop(columns=["fault_type"]))
+    target = Windows(
+        X=X + 3.0 * X.std() * rng.standard_normal(X.shape), meta=windows.meta.drop(columns=["fault_type"])
+    )
 
     def distance(m):
         net = m.net_.eval()

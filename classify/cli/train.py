@@ -15,7 +15,10 @@ from frbd_data.errors import FrbdError, check_output_path
 @click.argument("name")
 @click.argument("dataset", type=click.Path(path_type=Path))
 @click.option(
-    "--out", type=click.Path(path_type=Path, dir_okay=False), required=True, help="Model file to write: .skops (tree, logistic, forest, svm, rules) or .safetensors (the CNNs).",
+    "--out",
+    type=click.Path(path_type=Path, dir_okay=False),
+    required=True,
+    help="Model file to write: .skops (tree, logistic, forest, svm, rules) or .safetensors (the CNNs).",
 )
 @click.option("--window-s", type=float, default=1.0, show_default=True, help="Window in s.")
 @click.option(

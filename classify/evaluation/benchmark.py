@@ -207,7 +207,9 @@ class TargetConfig(_Strict):
 
     fault_end: Literal["DE", "FE"] = Field("DE", description="the fault records of this end (12 kHz)")
     channel: str = Field("auto", description="CWRU channel read from every record (auto: the fault end's)")
-    records: list[int] | None = Field(None, description="file numbers (null: this end's 12 kHz faults + normal)")
+    records: list[int] | None = Field(
+        None, description="file numbers (null: this end's 12 kHz faults + normal)"
+    )
     sim_to_real: CorpusConfig
 
 
@@ -234,8 +236,12 @@ class QuickConfig(_Strict):
     classifiers: dict[str, dict[str, Any]] = Field(default_factory=dict, description="parameter overrides")
     recording_folds: int | None = Field(None, ge=2)
     snr_db: list[float] | None = None
-    ablation_variants: list[Literal["rigid_dry", "rigid_grease", "flexible_dry", "flexible_grease"]] | None = None
-    split_classifiers: list[str] | None = Field(None, description="classifiers of the real splits under --quick")
+    ablation_variants: (
+        list[Literal["rigid_dry", "rigid_grease", "flexible_dry", "flexible_grease"]] | None
+    ) = None
+    split_classifiers: list[str] | None = Field(
+        None, description="classifiers of the real splits under --quick"
+    )
 
 
 class BenchmarkConfig(_Strict):
@@ -979,7 +985,14 @@ class _Runner:
         **extra,
     ) -> dict:
         """Record the result of one seed; :meth:`results_by_seed` aggregates them."""
-        r = {"scenario": scenario, "target": target, "classifier": classifier, "seed": seed, **scores(ev), **extra}
+        r = {
+            "scenario": scenario,
+            "target": target,
+            "classifier": classifier,
+            "seed": seed,
+            **scores(ev),
+            **extra,
+        }
         r["groups"] = [
             {k: (v.item() if isinstance(v, np.generic) else v) for k, v in g.items()}
             for g in ev.groups().to_dict("records")
@@ -1200,7 +1213,8 @@ def _execute(
         run.notes.append(
             "sim_to_real_da: the sim_to_real models adapted to the target's unlabelled windows (every "
             "window of the tested recordings was seen, without its label, before the test: feature "
-            "standardisation on the target for the feature models, AdaBN for the CNNs); no test label is used."
+            "standardisation on the target for the feature models, AdaBN for the CNNs); no test label is "
+            "used."
         )
     snrs = cfg.quick.snr_db if quick and cfg.quick.snr_db is not None else cfg.noise.snr_db
 
@@ -1210,11 +1224,15 @@ def _execute(
         s2r = t.sim_to_real
         noisy = {}
         if tname == primary and cfg.noise.enabled:
-            noisy = {snr: [add_white_noise(r, snr, cfg.window_s, cfg.noise.seed) for r in real] for snr in snrs}
+            noisy = {
+                snr: [add_white_noise(r, snr, cfg.window_s, cfg.noise.seed) for r in real] for snr in snrs
+            }
         rules_noisy: dict[float, Evaluation] = {}
         for seed in seeds:
             t0 = time.perf_counter()
-            path = run.corpus(f"sim_to_real_{tname}_s{seed}", s2r.config, s2r.calibration, {**s2r.set, "seed": seed})
+            path = run.corpus(
+                f"sim_to_real_{tname}_s{seed}", s2r.config, s2r.calibration, {**s2r.set, "seed": seed}
+            )
             run.timings[f"simulate_sim_to_real_{tname}_s{seed}"] = time.perf_counter() - t0
             t0 = time.perf_counter()
             sim_w = run.corpus_windows(path)
@@ -1233,11 +1251,25 @@ def _execute(
                                 clf,
                                 models_dir / f"sim_to_real_{tname}_{n}{model_suffix(clf)}",
                                 overwrite=True,
-                                training={"dataset": str(path), "window_s": cfg.window_s, "target": tname, "seed": seed},
+                                training={
+                                    "dataset": str(path),
+                                    "window_s": cfg.window_s,
+                                    "target": tname,
+                                    "seed": seed,
+                                },
                             )
                     ev = run.evaluate(clf, real)
                     n_train = 0 if n == "rules" else len(sim_w)
-                    run.add("sim_to_real", n, ev, target=tname, seed=seed, n_train_windows=n_train, fit_s=fit_s, test_s=ev.wall_time_s)
+                    run.add(
+                        "sim_to_real",
+                        n,
+                        ev,
+                        target=tname,
+                        seed=seed,
+                        n_train_windows=n_train,
+                        fit_s=fit_s,
+                        test_s=ev.wall_time_s,
+                    )
                     if n in da_names:
                         t1 = time.perf_counter()
                         ada = clf.adapted(real_w)
@@ -1247,12 +1279,24 @@ def _execute(
                                 ada,
                                 models_dir / f"sim_to_real_da_{tname}_{n}{model_suffix(ada)}",
                                 overwrite=True,
-                                training={"dataset": str(path), "window_s": cfg.window_s, "target": tname, "seed": seed},
+                                training={
+                                    "dataset": str(path),
+                                    "window_s": cfg.window_s,
+                                    "target": tname,
+                                    "seed": seed,
+                                },
                             )
                         ev = run.evaluate(ada, real)
                         run.add(
-                            "sim_to_real_da", n, ev, target=tname, seed=seed, n_train_windows=n_train,
-                            n_target_windows_unlabelled=len(real_w), fit_s=fit_s + adapt_s, test_s=ev.wall_time_s,
+                            "sim_to_real_da",
+                            n,
+                            ev,
+                            target=tname,
+                            seed=seed,
+                            n_train_windows=n_train,
+                            n_target_windows_unlabelled=len(real_w),
+                            fit_s=fit_s + adapt_s,
+                            test_s=ev.wall_time_s,
                         )
                     for snr, recs in noisy.items():
                         if n == "rules" and snr in rules_noisy:
@@ -1261,7 +1305,15 @@ def _execute(
                             ev = run.evaluate(clf, recs, clean=False)
                             if n == "rules":
                                 rules_noisy[snr] = ev
-                        run.add(f"noise_snr_{snr:g}", n, ev, target=tname, seed=seed, snr_db=float(snr), test_s=ev.wall_time_s)
+                        run.add(
+                            f"noise_snr_{snr:g}",
+                            n,
+                            ev,
+                            target=tname,
+                            seed=seed,
+                            snr_db=float(snr),
+                            test_s=ev.wall_time_s,
+                        )
                     bar.update()
             del sim_w
             run.timings[f"sim_to_real_{tname}_s{seed}"] = time.perf_counter() - t0
@@ -1292,7 +1344,10 @@ def _execute(
     for seed in seeds if unc else []:
         t0 = time.perf_counter()
         unc_path = run.corpus(
-            f"sim_to_real_uncalibrated_s{seed}", s2r.config, None, {**s2r.set, **s2r.uncalibrated_set, "seed": seed}
+            f"sim_to_real_uncalibrated_s{seed}",
+            s2r.config,
+            None,
+            {**s2r.set, **s2r.uncalibrated_set, "seed": seed},
         )
         unc_w = run.corpus_windows(unc_path)
         with run.bar(len(unc), f"sim_to_real_uncalibrated seed {seed}") as bar:
@@ -1302,7 +1357,16 @@ def _execute(
                 clf = run.make(n, seed).fit(unc_w)
                 fit_s = time.perf_counter() - t1
                 ev = run.evaluate(clf, real)
-                run.add("sim_to_real_uncalibrated", n, ev, target=primary, seed=seed, n_train_windows=len(unc_w), fit_s=fit_s, test_s=ev.wall_time_s)
+                run.add(
+                    "sim_to_real_uncalibrated",
+                    n,
+                    ev,
+                    target=primary,
+                    seed=seed,
+                    n_train_windows=len(unc_w),
+                    fit_s=fit_s,
+                    test_s=ev.wall_time_s,
+                )
                 bar.update()
         del unc_w
         run.timings[f"sim_to_real_uncalibrated_s{seed}"] = time.perf_counter() - t0
@@ -1370,7 +1434,17 @@ def _execute(
                     if n == "rules":
                         rules_ev = rules_ev or ev
                         ev = rules_ev
-                    run.add(scen, n, ev, target=primary, seed=seed, fold_of=fold_of, n_folds=len(folds), fit_s=fit_s[n], test_s=ev.wall_time_s)
+                    run.add(
+                        scen,
+                        n,
+                        ev,
+                        target=primary,
+                        seed=seed,
+                        fold_of=fold_of,
+                        n_folds=len(folds),
+                        fit_s=fit_s[n],
+                        test_s=ev.wall_time_s,
+                    )
         run.timings[scen] = time.perf_counter() - t0
 
     # ablation of the model variant (primary target)
@@ -1402,8 +1476,16 @@ def _execute(
                             f_s = time.perf_counter() - t1
                             ev = run.evaluate(clf, real)
                             run.add(
-                                f"ablation_{variant}", n, ev, target=primary, seed=seed, races=races,
-                                lubrication=lubrication, n_train_windows=len(w), fit_s=f_s, test_s=ev.wall_time_s,
+                                f"ablation_{variant}",
+                                n,
+                                ev,
+                                target=primary,
+                                seed=seed,
+                                races=races,
+                                lubrication=lubrication,
+                                n_train_windows=len(w),
+                                fit_s=f_s,
+                                test_s=ev.wall_time_s,
                             )
                             bar.update()
                     del w
@@ -1424,7 +1506,12 @@ def _execute(
         "classifiers": {n: run.params(n) for n in names},
         "seeds": seeds,
         "targets": {
-            k: {"fault_end": t.fault_end, "channel": t.channel, "primary": k == primary, "n_records": len(real_by[k])}
+            k: {
+                "fault_end": t.fault_end,
+                "channel": t.channel,
+                "primary": k == primary,
+                "n_records": len(real_by[k]),
+            }
             for k, t in targets.items()
         },
         "normal_part": None if cfg.normal_part is None else list(cfg.normal_part),
@@ -1437,7 +1524,9 @@ def _execute(
                 "truth": r.fault_type,
                 "fault_size_mm": r.fault_size_mm,
                 "load_hp": r.load_hp,
-                "n_windows": int(np.sum(real_w_by[k].meta["recording_id"].astype(str).to_numpy() == r.recording_id)),
+                "n_windows": int(
+                    np.sum(real_w_by[k].meta["recording_id"].astype(str).to_numpy() == r.recording_id)
+                ),
             }
             for k, recs in real_by.items()
             for r in recs
@@ -1464,7 +1553,9 @@ def mean_std(r: Mapping, key: str = "accuracy") -> str:
     return f"{m:.3f}" if sd is None else f"{m:.3f} ± {sd:.3f}"
 
 
-def ablation_note(results: Sequence[Mapping], variants: Sequence[str], classifiers: Sequence[str], target: str) -> str:
+def ablation_note(
+    results: Sequence[Mapping], variants: Sequence[str], classifiers: Sequence[str], target: str
+) -> str:
     """Which ablation differences exceed the seed spread: for each classifier, the best variant
     against every other, a difference counted only when ``|mean_a - mean_b| > std_a + std_b``."""
     by = {(r["scenario"], r["classifier"]): r for r in results if r.get("target") == target}
@@ -1479,7 +1570,8 @@ def ablation_note(results: Sequence[Mapping], variants: Sequence[str], classifie
             v
             for v, r in rows
             if v != best_v
-            and best["accuracy_mean"] - r["accuracy_mean"] > (best["accuracy_std"] or 0) + (r["accuracy_std"] or 0)
+            and best["accuracy_mean"] - r["accuracy_mean"]
+            > (best["accuracy_std"] or 0) + (r["accuracy_std"] or 0)
         ]
         cells = ", ".join(f"{v} {mean_std(r)}" for v, r in rows)
         verdict = (
@@ -1488,7 +1580,10 @@ def ablation_note(results: Sequence[Mapping], variants: Sequence[str], classifie
             else "no difference exceeds the seed spread"
         )
         parts.append(f"{n}: {cells} -> {verdict}")
-    return "ablation (mean ± std over seeds; a difference counts when it exceeds std_a + std_b): " + "; ".join(parts)
+    return (
+        "ablation (mean ± std over seeds; a difference counts when it exceeds std_a + std_b): "
+        + "; ".join(parts)
+    )
 
 
 def _fold_info(windows: Windows, fold: Fold) -> dict:
@@ -1596,7 +1691,9 @@ def plot_summary(out: Mapping, path: Path) -> Path:
     ax.set_xticks(range(len(clfs)), clfs, fontsize=8)
     ax.set_yticks(range(len(scen)), scen, fontsize=8)
     ax.xaxis.tick_top()
-    ax.set_title(f"{out.get('name', 'benchmark')}: accuracy per recording, mean over seeds", fontsize=9, pad=18)
+    ax.set_title(
+        f"{out.get('name', 'benchmark')}: accuracy per recording, mean over seeds", fontsize=9, pad=18
+    )
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -1637,7 +1734,8 @@ def report_markdown(out: Mapping) -> str:
         "",
         f"- real data: {out['dataset']} `{out['root']}`: "
         + "; ".join(
-            f"{t} {len(v)} recordings ({sum(x['n_windows'] for x in v)} windows)" for t, v in per_target.items()
+            f"{t} {len(v)} recordings ({sum(x['n_windows'] for x in v)} windows)"
+            for t, v in per_target.items()
         )
         + f", windows of {out['window_s']:g} s at {out['resample_hz']:g} Hz",
         f"- classifiers: {', '.join(clfs)}; seeds {', '.join(map(str, seeds))} (corpus and training)",
@@ -1702,7 +1800,9 @@ def report_markdown(out: Mapping) -> str:
             if r is None:
                 continue
             vals = r.get("accuracy_per_seed") or [r.get("accuracy")]
-            lines.append(f"| {s} | {c} | " + " | ".join(_f(v) for v in vals) + f" | {_f(r.get('accuracy_min'))} |")
+            lines.append(
+                f"| {s} | {c} | " + " | ".join(_f(v) for v in vals) + f" | {_f(r.get('accuracy_min'))} |"
+            )
     for label in [x for x in rows_of if x.startswith("sim_to_real [") or x.startswith("sim_to_real_da [")]:
         s2r = [by[(label, c)] for c in clfs if (label, c) in by]
         groups = list(dict.fromkeys(g["group"] for r in s2r for g in r.get("groups", [])))

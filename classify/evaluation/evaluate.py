@@ -636,6 +636,24 @@ def evaluate_recordings(
             raise FrbdError(
                 f"resample_hz must be a rate in Hz, 'auto' or None, got {resample_hz!r}"
             ) from None
+    if model is not None and getattr(model, "needs_target_windows", False):
+        # a model adapted without labels (classify.models: adapted(), frbd benchmark's sim_to_real_da)
+        # adapts again, to the unlabelled windows of the recordings it is about to diagnose
+        from classify.features.windowing import recording_windows
+
+        items = list(items)
+        usable = []
+        for r in items:
+            if not isinstance(r, Recording):
+                continue
+            try:
+                q = r.resample(target) if target is not None and r.fs_hz != target else r
+                recording_windows(q, window_s)
+            except BATCH_ERRORS:
+                continue  # it fails again below and is listed there
+            usable.append(q)
+        if usable:
+            model = model.adapted(recording_windows(usable, window_s))
     from tqdm import tqdm
 
     t0 = time.perf_counter()

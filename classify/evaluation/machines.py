@@ -336,6 +336,29 @@ def evaluate_machines(
     """
     from tqdm import tqdm
 
+    if classifier is not None and getattr(classifier, "needs_target_windows", False):
+        # a model adapted without labels adapts again, to the unlabelled windows of the bearings'
+        # sensors it is about to diagnose (as evaluate_recordings does)
+        from classify.features.windowing import recording_windows
+
+        machines = list(machines)
+        usable = []
+        for m in machines:
+            if not isinstance(m, Machine):
+                continue
+            for r in m.bearing_sensors:
+                try:
+                    q = (
+                        r.resample(float(resample_hz))
+                        if resample_hz is not None and r.fs_hz != resample_hz
+                        else r
+                    )
+                    recording_windows(q, window_s)
+                except BATCH_ERRORS:
+                    continue  # it fails again below and is listed there
+                usable.append(q)
+        if usable:
+            classifier = classifier.adapted(recording_windows(usable, window_s))
     diagnoser = MachineDiagnoser(classifier, window_s=window_s, methods=methods)
     t0 = time.perf_counter()
     out, failures = [], []

@@ -342,7 +342,9 @@ class _TorchWindowModel:
             v = getattr(self, p)
             need(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0, f"{p} must be >= 0, got {v!r}")
         need(self.lr > 0, f"lr must be > 0, got {self.lr!r}")
-        need(isinstance(self.augment, (bool, np.bool_)), f"augment must be true or false, got {self.augment!r}")
+        need(
+            isinstance(self.augment, (bool, np.bool_)), f"augment must be true or false, got {self.augment!r}"
+        )
         need(self.val_fraction < 1, f"val_fraction must be in [0, 1), got {self.val_fraction!r}")
         need(
             isinstance(self.n_threads, (int, np.integer)) and self.n_threads >= 1,
@@ -427,13 +429,18 @@ class _TorchWindowModel:
         if target is not None and float(self.coral_weight) > 0:
             Xt, meta_t = _check_windows(self.name, target, self._META)
             if Xt.shape[1] != X.shape[1]:
-                raise FrbdError(f"{self.name}: target windows have {Xt.shape[1]} samples, the training windows {X.shape[1]}")
+                raise FrbdError(
+                    f"{self.name}: target windows have {Xt.shape[1]} samples, the training windows "
+                    f"{X.shape[1]}"
+                )
             Zt = self._apply_stats(self._features(Xt, meta_t))
         with _torch_settings(self.n_threads):
             torch.manual_seed(int(self.seed))
             net = self._build_net(classes.size)
             self._train(net, Z, y_idx, tr, va, rng, target=Zt)
-        self.coral_ = None if Zt is None else {"weight": float(self.coral_weight), "n_target_windows": int(Zt.shape[0])}
+        self.coral_ = (
+            None if Zt is None else {"weight": float(self.coral_weight), "n_target_windows": int(Zt.shape[0])}
+        )
         self.net_ = net
         self.n_train_, self.n_val_ = int(tr.size), int(va.size)
         self.n_val_groups_ = int(np.unique(groups[va].astype(str)).size)
@@ -458,7 +465,14 @@ class _TorchWindowModel:
         pass
 
     def _train(
-        self, net: nn.Module, Z: np.ndarray, y_idx: np.ndarray, tr: np.ndarray, va: np.ndarray, rng, target=None
+        self,
+        net: nn.Module,
+        Z: np.ndarray,
+        y_idx: np.ndarray,
+        tr: np.ndarray,
+        va: np.ndarray,
+        rng,
+        target=None,
     ) -> None:
         Zt = torch.from_numpy(np.ascontiguousarray(Z))
         Tt = None if target is None else torch.from_numpy(np.ascontiguousarray(target))
@@ -528,7 +542,9 @@ class _TorchWindowModel:
         network does not rely on the simulator's exact noise floor and amplitudes."""
         n = xb.shape[0]
         level = torch.from_numpy(rng.uniform(0.0, 0.5, size=(n, 1, 1)).astype(np.float32))
-        gain = torch.from_numpy(np.exp(rng.uniform(np.log(0.8), np.log(1.25), size=(n, 1, 1))).astype(np.float32))
+        gain = torch.from_numpy(
+            np.exp(rng.uniform(np.log(0.8), np.log(1.25), size=(n, 1, 1))).astype(np.float32)
+        )
         noise = torch.from_numpy(rng.standard_normal(tuple(xb.shape)).astype(np.float32))
         return (xb + level * noise) * gain
 
@@ -585,7 +601,10 @@ class _TorchWindowModel:
             for bn in bns:
                 bn.momentum = 0.1
             m.net_.eval()
-        m.adaptation_ = {"method": "AdaBN: batch-norm statistics re-estimated on the target", "n_target_windows": int(X.shape[0])}
+        m.adaptation_ = {
+            "method": "AdaBN: batch-norm statistics re-estimated on the target",
+            "n_target_windows": int(X.shape[0]),
+        }
         return m
 
     # -- prediction
@@ -654,7 +673,8 @@ class _TorchWindowModel:
         c = getattr(self, "coral_", None)
         if c:
             lines.append(
-                f"deep CORAL during training: weight {c['weight']:g}, {c['n_target_windows']} unlabelled target windows"
+                f"deep CORAL during training: weight {c['weight']:g}, {c['n_target_windows']} unlabelled "
+                "target windows"
             )
         a = getattr(self, "adaptation_", None)
         if a:
