@@ -1295,6 +1295,10 @@ def diagnosis_comparison(benchmark_dir: Path | None = None) -> Item:
         raise FrbdError(f"{path}: no 'results' rows with scenario, classifier and accuracy")
     cols = [c for c in ("scenario", "classifier", "accuracy", "macro_f1", "n_test") if c in df.columns]
     keep = df["scenario"].eq("sim_to_real") | df["scenario"].astype(str).str.startswith("ablation_")
+    targets = res.get("targets", {}) if isinstance(res, dict) else {}
+    primary = [k for k, t in targets.items() if isinstance(t, dict) and t.get("primary")]
+    if "target" in df.columns and primary:  # several targets: the claims are about the primary one
+        keep &= df["target"].eq(primary[0]) | df["target"].isna()
     it.tables["sec3_3_benchmark"] = df.loc[keep, cols].reset_index(drop=True)
     piv = df[keep].pivot_table(index="scenario", columns="classifier", values="accuracy", aggfunc="first")
     it.tables["sec3_3_accuracy"] = piv.reset_index()
