@@ -219,17 +219,20 @@ def evaluate(
     wall = time.perf_counter() - t0
     if report is not None:
         _write_report(report, ev, ds, root, wall, overwrite)
+    _emit(ev, ds, root, wall, as_json, report, _print_evaluation)
+
+
+def _emit(ev, ds: str, root, wall: float, as_json: bool, report, print_table) -> None:
+    """The JSON object (``--json``) or the printed table, then exit 1 when some recordings failed."""
     if as_json:
         d = ev.to_dict()
-        d["dataset"] = ds
-        d["root"] = str(root)
-        d["wall_time_s_total"] = wall
+        d.update(dataset=ds, root=str(root), wall_time_s_total=wall)
         d["exit_code"] = EXIT_SOME_FAILED if ev.n_failed else EXIT_OK
         if report is not None:
             d["report"] = str(report)
         echo_json(d)
     else:
-        _print_evaluation(ev, wall)
+        print_table(ev, wall)
         if report is not None:
             click.echo(f"report: {report}")
     if ev.n_failed:
@@ -495,19 +498,7 @@ def _evaluate_machines(ds, root, datasets_root, where, clf, window_s, resample_h
     wall = time.perf_counter() - t0
     if report is not None:
         _write_machine_report(report, ev, ds, root, wall, overwrite)
-    if as_json:
-        d = ev.to_dict()
-        d.update(dataset=ds, root=str(root), wall_time_s_total=wall)
-        d["exit_code"] = EXIT_SOME_FAILED if ev.n_failed else EXIT_OK
-        if report is not None:
-            d["report"] = str(report)
-        echo_json(d)
-    else:
-        _print_machine_evaluation(ev, wall)
-        if report is not None:
-            click.echo(f"report: {report}")
-    if ev.n_failed:
-        sys.exit(EXIT_SOME_FAILED)
+    _emit(ev, ds, root, wall, as_json, report, _print_machine_evaluation)
 
 
 def _mode_rate(rates) -> float | None:

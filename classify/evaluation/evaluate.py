@@ -286,6 +286,16 @@ class Evaluation:
     def n_failed(self) -> int:
         return len(self.failures)
 
+    def _in_input_order(self, done: list[dict], failed_row) -> list[dict]:
+        """The diagnosed rows ``done`` and ``failed_row(f)`` of each failure, in input order (the
+        failures' positions; appended when the positions are unknown or from several inputs)."""
+        n = self.n_recordings
+        failed = {f.position: f for f in self.failures if 0 <= f.position < n}
+        if len(failed) != len(self.failures):
+            return done + [failed_row(f) for f in self.failures]
+        it = iter(done)
+        return [failed_row(failed[i]) if i in failed else next(it) for i in range(n)]
+
     @property
     def table(self) -> pd.DataFrame:
         """One row per *diagnosed* recording: file, recording_id, label, truth, prediction, correct,
@@ -358,12 +368,7 @@ class Evaluation:
     def rows(self) -> list[dict]:
         """Every recording in input order: the diagnosed ones (:meth:`RecordingDiagnosis.to_dict`)
         and the failed ones (:meth:`RecordingFailure.to_dict`, ``prediction`` None and ``error``)."""
-        n = self.n_recordings
-        failed = {f.position: f for f in self.failures if 0 <= f.position < n}
-        if len(failed) != len(self.failures):  # positions unknown or from several inputs
-            return [r.to_dict() for r in self.results] + [f.to_dict() for f in self.failures]
-        done = iter(self.results)
-        return [failed[i].to_dict() if i in failed else next(done).to_dict() for i in range(n)]
+        return self._in_input_order([r.to_dict() for r in self.results], RecordingFailure.to_dict)
 
     def summary(self) -> str:
         """One line: accuracy over the scored diagnosed recordings, and how many failed."""
@@ -637,23 +642,8 @@ def evaluate_recordings(
                 f"resample_hz must be a rate in Hz, 'auto' or None, got {resample_hz!r}"
             ) from None
     if model is not None and getattr(model, "needs_target_windows", False):
-        # a model adapted without labels (classify.models: adapted(), frbd benchmark's sim_to_real_da)
-        # adapts again, to the unlabelled windows of the recordings it is about to diagnose
-        from classify.features.windowing import recording_windows
-
         items = list(items)
-        usable = []
-        for r in items:
-            if not isinstance(r, Recording):
-                continue
-            try:
-                q = r.resample(target) if target is not None and r.fs_hz != target else r
-                recording_windows(q, window_s)
-            except BATCH_ERRORS:
-                continue  # it fails again below and is listed there
-            usable.append(q)
-        if usable:
-            model = model.adapted(recording_windows(usable, window_s))
+        model = adapted_to(model, [r for r in items if isinstance(r, Recording)], window_s, target)
     from tqdm import tqdm
 
     t0 = time.perf_counter()
@@ -707,6 +697,26 @@ def evaluate_recordings(
             **{k: v for k, v in clf.get_params().items() if k not in ("fs_hz", "speed_rpm", "bearing")},
         }
     return Evaluation(tuple(out), time.perf_counter() - t0, settings, tuple(failures))
+
+
+def adapted_to(model, recordings: Sequence[Recording], window_s: float, resample_hz: float | None):
+    """A model adapted without labels (``needs_target_windows``: classify.models' ``adapted()``,
+    frbd benchmark's sim_to_real_da) adapted again, to the unlabelled windows of the recordings it is
+    about to diagnose (resampled as they will be); the model itself when it needs none. Recordings
+    that cannot be windowed are left out here (they fail, and are listed, in the diagnosis)."""
+    if not getattr(model, "needs_target_windows", False):
+        return model
+    from classify.features.windowing import recording_windows
+
+    usable = []
+    for r in recordings:
+        try:
+            q = r.resample(resample_hz) if resample_hz is not None and r.fs_hz != resample_hz else r
+            recording_windows(q, window_s)
+        except BATCH_ERRORS:
+            continue
+        usable.append(q)
+    return model.adapted(recording_windows(usable, window_s)) if usable else model
 
 
 def _is_rules_model(obj) -> bool:

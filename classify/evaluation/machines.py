@@ -19,15 +19,17 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import pandas as pd
 
 from classify.evaluation.evaluate import (
     UNSCORED_LABELS,
+    Evaluation,
     RecordingFailure,
     _plain,
     _plain_dict,
+    adapted_to,
     confusion_matrix,
     per_class_scores,
 )
@@ -84,21 +86,12 @@ def _row(d: MachineDiagnosis) -> dict:
 
 
 @dataclass(frozen=True)
-class MachineEvaluation:
-    """Machine verdicts of a list of machines against their labels, and the machines that failed."""
+class MachineEvaluation(Evaluation):
+    """Machine verdicts of a list of machines against their labels, and the machines that failed
+    (``results`` are :class:`~classify.models.machine.MachineDiagnosis` objects; the counts and the
+    input order are :class:`~classify.evaluation.evaluate.Evaluation`'s)."""
 
     results: tuple[MachineDiagnosis, ...]
-    wall_time_s: float
-    settings: dict = field(default_factory=dict)
-    failures: tuple[RecordingFailure, ...] = ()
-
-    @property
-    def n_recordings(self) -> int:
-        return len(self.results) + len(self.failures)
-
-    @property
-    def n_failed(self) -> int:
-        return len(self.failures)
 
     @property
     def table(self) -> pd.DataFrame:
@@ -175,13 +168,7 @@ class MachineEvaluation:
 
     def rows(self) -> list[dict]:
         """Every machine in input order: diagnosed rows and failure rows (``prediction`` None)."""
-        n = self.n_recordings
-        failed = {f.position: f for f in self.failures if 0 <= f.position < n}
-        done = [_row(d) for d in self.results]
-        if len(failed) != len(self.failures):
-            return done + [_failure_row(f) for f in self.failures]
-        it = iter(done)
-        return [_failure_row(failed[i]) if i in failed else next(it) for i in range(n)]
+        return self._in_input_order([_row(d) for d in self.results], _failure_row)
 
     def summary(self) -> str:
         t = self.scored_table
@@ -337,28 +324,11 @@ def evaluate_machines(
     from tqdm import tqdm
 
     if classifier is not None and getattr(classifier, "needs_target_windows", False):
-        # a model adapted without labels adapts again, to the unlabelled windows of the bearings'
-        # sensors it is about to diagnose (as evaluate_recordings does)
-        from classify.features.windowing import recording_windows
-
-        machines = list(machines)
-        usable = []
-        for m in machines:
-            if not isinstance(m, Machine):
-                continue
-            for r in m.bearing_sensors:
-                try:
-                    q = (
-                        r.resample(float(resample_hz))
-                        if resample_hz is not None and r.fs_hz != resample_hz
-                        else r
-                    )
-                    recording_windows(q, window_s)
-                except BATCH_ERRORS:
-                    continue  # it fails again below and is listed there
-                usable.append(q)
-        if usable:
-            classifier = classifier.adapted(recording_windows(usable, window_s))
+        machines = list(machines)  # adapted to the bearings' sensors first, as evaluate_recordings does
+        sensors = [r for m in machines if isinstance(m, Machine) for r in m.bearing_sensors]
+        classifier = adapted_to(
+            classifier, sensors, window_s, None if resample_hz is None else float(resample_hz)
+        )
     diagnoser = MachineDiagnoser(classifier, window_s=window_s, methods=methods)
     t0 = time.perf_counter()
     out, failures = [], []
