@@ -375,12 +375,7 @@ def _print_evaluation(ev, wall: float) -> None:
             if not r["scored"]:
                 text = f"not scored (label {r['truth']}); {text}"
         click.echo(f"{r['file']:{w}s} {r['truth']:16s} {pred:16s} {ok:2s}  {text}")
-    click.echo("")
-    if ev.failures:
-        click.echo(f"failed recordings ({ev.n_failed}):")
-        for f in ev.failures:
-            click.echo(f"  {f.file}: {f.error}")
-        click.echo("")
+    _print_failures(ev)
     click.echo(f"{ev.summary().replace('accuracy ', 'accuracy: ', 1)}")
     cm = ev.confusion
     if len(ev.scored_table):
@@ -556,6 +551,15 @@ def _machines(ds, root, datasets_root, where, progress, fail_fast, resample_hz):
     raise FrbdError(f"dataset {ds!r} has one sensor per recording: it is evaluated channel by channel")
 
 
+def _print_failures(ev) -> None:
+    click.echo("")
+    if ev.failures:
+        click.echo(f"failed recordings ({ev.n_failed}):")
+        for f in ev.failures:
+            click.echo(f"  {f.file}: {f.error}")
+        click.echo("")
+
+
 def _print_machine_evaluation(ev, wall: float) -> None:
     rows = ev.rows()
     w = max(8, *(len(str(r["file"])) for r in rows))
@@ -569,12 +573,7 @@ def _print_machine_evaluation(ev, wall: float) -> None:
         ok = ("ok" if r["correct"] else "--") if r["scored"] else "  "
         bs = " ".join(f"{b['channel']}:{b['verdict'][:5]}" for b in r["bearings"])
         click.echo(f"{r['file']:{w}s} {truth:22s} {pred:22s} {ok:2s}  {bs}  {r['evidence'][:100]}")
-    click.echo("")
-    if ev.failures:
-        click.echo(f"failed recordings ({ev.n_failed}):")
-        for f in ev.failures:
-            click.echo(f"  {f.file}: {f.error}")
-        click.echo("")
+    _print_failures(ev)
     click.echo(ev.summary())
     if len(ev.scored_table):
         cm = ev.confusion

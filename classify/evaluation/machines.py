@@ -27,11 +27,8 @@ from classify.evaluation.evaluate import (
     UNSCORED_LABELS,
     Evaluation,
     RecordingFailure,
-    _plain,
-    _plain_dict,
     adapted_to,
     confusion_matrix,
-    per_class_scores,
 )
 from classify.models.machine import MachineDiagnoser, MachineDiagnosis
 from frbd_data.errors import FrbdError
@@ -186,33 +183,10 @@ class MachineEvaluation(Evaluation):
         return text + f"; {self.n_failed} failed" + (" (listed above)" if self.n_failed else "")
 
     def to_dict(self) -> dict:
-        cm = self.confusion
-        t = self.scored_table
-        return {
-            "level": "machine",
-            "accuracy": self.accuracy,
-            "machine_accuracy": self.accuracy,
-            **self.bearing_scores(),
-            "n_recordings": self.n_recordings,
-            "n_diagnosed": len(self.results),
-            "n_scored": int(len(t)),
-            "n_correct": int(t["correct"].sum()) if len(t) else 0,
-            "n_failed": self.n_failed,
-            "failed": [{"file": f.file, "stage": f.stage, "error": f.error} for f in self.failures],
-            "wall_time_s": self.wall_time_s,
-            "settings": self.settings,
-            "labels": list(cm.index),
-            "confusion_matrix": cm.values.tolist(),
-            "per_class": {
-                c: {k: _plain(v) for k, v in row.items()} for c, row in per_class_scores(cm).iterrows()
-            },
-            "groups": [{k: _plain(v) for k, v in row.items()} for _, row in self.groups().iterrows()],
-            "per_recording": [_plain_row(r) for r in self.rows()],
-        }
-
-
-def _plain_row(r: dict) -> dict:
-    return {k: (v if k == "bearings" else _plain(v)) for k, v in _plain_dict(r).items()}
+        """:meth:`Evaluation.to_dict` of the machine verdicts, with ``level`` 'machine',
+        ``machine_accuracy`` (= ``accuracy``) and the per-bearing scores (:meth:`bearing_scores`)."""
+        d = super().to_dict()
+        return {"level": "machine", "machine_accuracy": self.accuracy, **self.bearing_scores(), **d}
 
 
 def _failure_row(f: RecordingFailure) -> dict:
