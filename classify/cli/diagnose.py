@@ -13,6 +13,7 @@ from pathlib import Path
 
 import click
 
+from classify.cli import method_option
 from frbd_data.cli import echo_json
 from frbd_data.cli.inputs import load_machine, load_one
 from frbd_data.errors import check_output_path
@@ -186,13 +187,7 @@ def _print_truth(rec, prediction: str) -> None:
 )
 @click.option("--fs", "fs_hz", type=float, default=None, help="Sampling rate in Hz of a generic file.")
 @click.option("--window-s", type=float, default=1.0, show_default=True, help="Analysis window in s.")
-@click.option(
-    "--method",
-    default="cpw",
-    show_default=True,
-    help="Signal processing (Smith & Randall 2015): cpw (cepstrum pre-whitening), raw, drs (discrete/random "
-    "separation); a list such as cpw,drs tries the next one only when nothing is found (machines).",
-)
+@method_option
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.option(
     "--plot",

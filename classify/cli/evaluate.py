@@ -19,6 +19,7 @@ from pathlib import Path
 
 import click
 
+from classify.cli import method_option
 from frbd_data.cli import echo_json
 from frbd_data.errors import FrbdError, UnknownNameError, check_output_path
 from frbd_data.recordings.loaders import RecordingFailedError
@@ -80,13 +81,7 @@ EXIT_OK, EXIT_SOME_FAILED, EXIT_USAGE = 0, 1, 2
     help="Load a --classifier pickle (joblib) file; unpickling runs any code the file holds, so only for "
     "files you made. .skops and .safetensors files need no trust.",
 )
-@click.option(
-    "--method",
-    default="cpw",
-    show_default=True,
-    help="Rules' signal processing (Smith & Randall 2015): cpw, raw or drs; a list such as cpw,drs tries "
-    "the next one only when nothing is found on a machine.",
-)
+@method_option
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.option(
     "--report",
