@@ -1239,6 +1239,7 @@ def _execute(
             with run.bar(len(names), f"sim_to_real {tname} seed {seed}") as bar:
                 for n in names:
                     bar.set_postfix_str(n)
+                    training = {"dataset": str(path), "window_s": cfg.window_s, "target": tname, "seed": seed}
                     t1 = time.perf_counter()
                     if n == "rules":
                         clf: Any = "rules"
@@ -1251,12 +1252,7 @@ def _execute(
                                 clf,
                                 models_dir / f"sim_to_real_{tname}_{n}{model_suffix(clf)}",
                                 overwrite=True,
-                                training={
-                                    "dataset": str(path),
-                                    "window_s": cfg.window_s,
-                                    "target": tname,
-                                    "seed": seed,
-                                },
+                                training=training,
                             )
                     ev = run.evaluate(clf, real)
                     n_train = 0 if n == "rules" else len(sim_w)
@@ -1279,12 +1275,7 @@ def _execute(
                                 ada,
                                 models_dir / f"sim_to_real_da_{tname}_{n}{model_suffix(ada)}",
                                 overwrite=True,
-                                training={
-                                    "dataset": str(path),
-                                    "window_s": cfg.window_s,
-                                    "target": tname,
-                                    "seed": seed,
-                                },
+                                training=training,
                             )
                         ev = run.evaluate(ada, real)
                         run.add(
