@@ -1,8 +1,9 @@
 """A slow, obviously-correct reference of the v2 kernel (``frbd_data.physics._kernels_v2``): the
 equations of motion of ``tests/reference_model.py`` plus the shaft unbalance, the inner-ring
-runout, the shaft support and the traction-driven cage, as a plain first-order ODE integrated by
-scipy's solve_ivp at tight tolerance, with no multirate stepping (the step arguments only say where
-to sample).
+runout, the shaft support, the traction-driven cage and balls with mass (every ball a body at all
+times, where the kernel lets the balls away from a defect follow their contacts), as a plain
+first-order ODE integrated by scipy's solve_ivp at tight tolerance, with no multirate stepping
+(the step arguments only say where to sample).
 
 It takes exactly the arguments of ``integrate_v2`` (so ``simulate`` can call it in place of the
 kernel) and returns the same outputs. Angles use exact trigonometry, the defect
@@ -33,7 +34,7 @@ def reference_integrate_v2(
     def_arc_radius, def_rx_outer, def_rx_inner, def_gate, def_phase, def_refcos,
     unb_n, unb_phase, unb_ramp_s, runout_m, runout_phase, k_support, c_support,
     cage_dyn, cage_inertia, trac_mu, trac_sc, drag_nm, pitch_m, cage_w0,
-    mode_w2, stab_w2, refine_hold,
+    mode_w2, stab_w2, refine_hold, ball_dyn, m_ball, k_in, k_out,
 ):  # fmt: skip
     n_lin = lin_minv.shape[0]
     nb = beta_cos.shape[0]
@@ -65,11 +66,28 @@ def reference_integrate_v2(
     def wrap(a):
         return (a + math.pi) % (2 * math.pi) - math.pi
 
-    def forces(t, y):
+    nbs = nb if ball_dyn else 0  # ball states: radial position, velocity (m, m/s, outward)
+    s_i = k_in ** (2 / 3) / (k_in ** (2 / 3) + k_out ** (2 / 3))
+
+    def kv(delta, rate, k, c_film):
+        """a Kelvin-Voigt Hertz contact, structural damping at its tangent stiffness plus the film's"""
+        if delta <= 0:
+            return 0.0
+        return max(0.0, k * delta**1.5 + (eta_over_omega * 1.5 * k * math.sqrt(delta) + c_film) * rate)
+
+    def forces(t, y, start=False):
         xs, ys, vxs, vys = y[0], y[1], y[2], y[3]
         q = y[4 : 4 + n_lin]
         v = y[4 + n_lin : 4 + 2 * n_lin]
+        zb = y[4 + 2 * n_lin : 4 + 2 * n_lin + nbs]
+        vb = y[4 + 2 * n_lin + nbs : 4 + 2 * n_lin + 2 * nbs]
+        acc_b = np.zeros(nbs)
+        z_start = np.zeros(nbs)
         psi_cage = y[-2]
+        w_c = y[-1]
+        ramp_in = min(1.0, t / unb_ramp_s) if unb_ramp_s > 0 else 1.0
+        w_cg = w_c if cage_dyn else cage_ratio * speed_of(t)
+        fc = m_ball * pitch_m * w_cg**2 * ramp_in if ball_dyn else 0.0
         theta = theta_of(t)
         wsh = speed_of(t)
         # runout: the raceway centre e from the shaft axis at the shaft angle + phase
@@ -84,39 +102,78 @@ def reference_integrate_v2(
             eps = np.interp(t, knot_t, slip[:, j])
             psi = (psi_cage if cage_dyn else cage0_rad + cage_ratio * theta) + beta[j] + eps
             c, s = math.cos(psi), math.sin(psi)
-            u = (xs_r - q[0]) * c + (ys_r - q[1]) * s
-            du = (vxs_r - v[0]) * c + (vys_r - v[1]) * s
+            # radial displacement and velocity of the outer and the inner raceway at the ball
+            uo = q[0] * c + q[1] * s
+            vo = v[0] * c + v[1] * s
+            ui = xs_r * c + ys_r * s
+            vi = vxs_r * c + vys_r * s
             for n in range(2, n_outer + 1):
                 io = i_outer + 2 * (n - 2)
-                u -= q[io] * math.cos(n * psi) + q[io + 1] * math.sin(n * psi)
-                du -= v[io] * math.cos(n * psi) + v[io + 1] * math.sin(n * psi)
+                uo += q[io] * math.cos(n * psi) + q[io + 1] * math.sin(n * psi)
+                vo += v[io] * math.cos(n * psi) + v[io + 1] * math.sin(n * psi)
             for n in range(2, n_inner + 1):
                 ii = i_inner + 2 * (n - 2)
-                u += q[ii] * math.cos(n * psi) + q[ii + 1] * math.sin(n * psi)
-                du += v[ii] * math.cos(n * psi) + v[ii + 1] * math.sin(n * psi)
+                ui += q[ii] * math.cos(n * psi) + q[ii + 1] * math.sin(n * psi)
+                vi += v[ii] * math.cos(n * psi) + v[ii + 1] * math.sin(n * psi)
+            u = ui - uo
+            du = vi - vo
             drop = 0.0
+            drop_o = 0.0
             for d in range(def_type.shape[0]):
                 if def_type[d] == OUTER:
                     x = def_arc_radius[d] * wrap(psi - d_ang[d])
-                    drop += spall_drop_m(x, 2 * def_half[d], def_depth[d], def_edge[d], def_rx_outer[d])
+                    dd = spall_drop_m(x, 2 * def_half[d], def_depth[d], def_edge[d], def_rx_outer[d])
+                    drop += dd
+                    drop_o += dd
                 elif def_type[d] == INNER:
                     x = def_arc_radius[d] * wrap(psi - d_ang[d] - theta)
                     drop += spall_drop_m(x, 2 * def_half[d], def_depth[d], def_edge[d], def_rx_inner[d])
                 elif def_type[d] == BALL and def_ball[d] == j:
                     phi = d_ang[d] + spin_ratio * theta + np.interp(t, knot_t, def_phase[:, d])
                     gate = np.interp(t, knot_t, def_gate[:, d])
-                    drop += gate * spall_drop_m(
+                    dd = gate * spall_drop_m(
                         def_arc_radius[d] * wrap(phi),
                         2 * def_half[d],
                         def_depth[d],
                         def_edge[d],
                         def_rx_outer[d],
                     )
+                    drop += dd
+                    drop_o += dd
                     drop += gate * spall_drop_m(
                         def_arc_radius[d] * wrap(phi - math.pi),
                         2 * def_half[d], def_depth[d], def_edge[d], def_rx_inner[d],
                     )  # fmt: skip
             xl = -s
+            if ball_dyn:
+                # the ball a body between two contacts: outer deflection zb - uo - drop_o, inner
+                # ui - zb - drop_i + (r0 - a0 + h); each film damper twice the series value
+                kap = np.interp(xl, tab_x, kappa_tab)
+                c_film = 2.0 * np.interp(xl, tab_x, cehl_tab)
+                gap = r0_m - a0_m + np.interp(xl, tab_x, film_tab)
+                if start:  # where the quasi-static split of the kernel leaves the ball at t = 0
+                    d_tot = u - drop + gap
+                    q_el = k_total * kap * d_tot**1.5 if d_tot > 0 else 0.0
+                    q_o = q_el + (1 - s_i) * fc if q_el - s_i * fc > 0 else fc
+                    z_start[j] = uo + drop_o + (q_o / (k_out * kap)) ** (2 / 3)
+                    continue
+                q_o = kv(zb[j] - uo - drop_o, vb[j] - vo, k_out * kap, c_film)
+                q_i = kv(ui - zb[j] - (drop - drop_o) + gap, vi - vb[j], k_in * kap, c_film)
+                acc_b[j] = (q_i - q_o + fc) / m_ball
+                loads[j] = q_i
+                fx -= q_i * c
+                fy -= q_i * s
+                gen[0] += q_o * c
+                gen[1] += q_o * s
+                for n in range(2, n_outer + 1):
+                    io = i_outer + 2 * (n - 2)
+                    gen[io] += q_o * math.cos(n * psi)
+                    gen[io + 1] += q_o * math.sin(n * psi)
+                for n in range(2, n_inner + 1):
+                    ii = i_inner + 2 * (n - 2)
+                    gen[ii] -= q_i * math.cos(n * psi)
+                    gen[ii + 1] -= q_i * math.sin(n * psi)
+                continue
             r = r0_m + u - drop + np.interp(xl, tab_x, film_tab)
             a = math.hypot(r, axial_m)
             ratio = r / a
@@ -147,23 +204,27 @@ def reference_integrate_v2(
         fx += amp * math.cos(theta + unb_phase) - k_support * (xs - x0) - c_support * vxs
         fy += amp * math.sin(theta + unb_phase) - k_support * (ys - y0) - c_support * vys
         # the cage: J dw/dt = r_p mu(s) sum(Q) - M, s = 1 - w / w_kin, mu = mu_lim (1 - e^(-|s|/s_c)) sgn s
-        w_c = y[-1]
+        if start:
+            return z_start
         dw = 0.0
         if cage_dyn:
             w_kin = cage_ratio * wsh
             srr = 1.0 - w_c / w_kin
             mu = math.copysign(trac_mu * (1.0 - math.exp(-abs(srr) / trac_sc)), srr)
             dw = (pitch_m * mu * loads.sum() - drag_nm) / cage_inertia
-        return fx, fy, acc_lin, loads, dw
+        return fx, fy, acc_lin, loads, dw, acc_b
 
     def rhs(t, y):
-        fx, fy, acc_lin, _, dw = forces(t, y)
+        fx, fy, acc_lin, _, dw, acc_b = forces(t, y)
         return np.concatenate(
             [y[2:4], [(fx + fx_shaft) / m_shaft, (fy + fy_shaft) / m_shaft], y[4 + n_lin : 4 + 2 * n_lin],
-             acc_lin, [y[-1] if cage_dyn else 0.0, dw]]
+             acc_lin, y[4 + 2 * n_lin + nbs : 4 + 2 * n_lin + 2 * nbs], acc_b,
+             [y[-1] if cage_dyn else 0.0, dw]]
         )  # fmt: skip
 
-    y0v = np.concatenate([[x0, y0, 0.0, 0.0], q0, np.zeros(n_lin), [cage0_rad, cage_w0]])
+    y0v = np.concatenate([[x0, y0, 0.0, 0.0], q0, np.zeros(n_lin), np.zeros(2 * nbs), [cage0_rad, cage_w0]])
+    if nbs:
+        y0v[4 + 2 * n_lin : 4 + 2 * n_lin + nbs] = forces(0.0, y0v, start=True)
     t_end = n_steps * dt_s
     t_eval = np.arange(0, n_steps + 1) * dt_s
     sol = solve_ivp(rhs, (0.0, t_end), y0v, method="DOP853", t_eval=t_eval, rtol=1e-9, atol=1e-14,
@@ -177,7 +238,7 @@ def reference_integrate_v2(
     acc = (sens_w @ np.diff(vel, axis=1)) / dt_s
     for k in range(1, n_steps + 1):
         if k % rec_every == 0 and k // rec_every <= n_rec:
-            _, _, _, loads, _ = forces(t_eval[k], sol.y[:, k])
+            _, _, _, loads, _, _ = forces(t_eval[k], sol.y[:, k])
             rec_force[k // rec_every - 1] = loads
             rec_shaft[k // rec_every - 1] = sol.y[0:2, k]
             rec_cage[k // rec_every - 1] = sol.y[-1, k] if cage_dyn else cage_ratio * speed_of(t_eval[k])

@@ -205,3 +205,126 @@ def test_traction_cage_runs_at_the_predicted_slip_grease_slower_than_dry():
         speeds[lub] = w
         assert 1 - w / kin == pytest.approx(s_pred, abs=0.3 * s_pred + 2e-5), lub
     assert speeds["grease"] < speeds["dry"] < 2 * math.pi * F.ftf_hz
+
+
+# ---- balls with mass --------------------------------------------------------------------------
+def test_ball_radial_frequency_and_centrifugal_split_by_hand():
+    # 6203 at its largest static ball load at 50 N (43.21 N): K_i 2.3434e10, K_o 2.1909e10 N/m^1.5;
+    # K^(2/3) = 8.1889e6 and 7.8299e6, Q^(1/3) = 3.5091: k_i + k_o = 1.5 x 16.0188e6 x 3.5091
+    # = 8.432e7 N/m on m_b 1.2618 g: f = sqrt(8.432e7 / 1.2618e-3) / (2 pi) = 41.14 kHz
+    assert sim.ball_radial_frequency_hz(B, 43.21) == pytest.approx(41_140, rel=2e-3)
+    # the tangent stiffness grows as Q^(1/3), the frequency as Q^(1/6)
+    assert sim.ball_radial_frequency_hz(B, 8 * 43.21) == pytest.approx(2**0.5 * 41_140, rel=2e-3)
+    from frbd_data.physics._kernels_v2 import _quasi_static_split
+
+    # s_i = K_i^(2/3) / (K_i^(2/3) + K_o^(2/3)) = 8.1889 / 16.0188 = 0.5112: a centrifugal force of
+    # 1 N on a ball carrying 50 N takes 0.5112 N off the inner contact and adds 0.4888 N outside
+    q_i, q_o = _quasi_static_split(50.0, 1.0, 0.5112)
+    assert (q_i, q_o) == pytest.approx((49.4888, 50.4888))
+    assert q_o - q_i == pytest.approx(1.0)
+    # a ball off the inner race rides on the outer one with the centrifugal force alone
+    assert _quasi_static_split(0.3, 1.0, 0.5112) == (0.0, 1.0)
+    assert _quasi_static_split(-2.0, 1.0, 0.5112) == (0.0, 1.0)
+
+
+def test_bad_ball_mass_options_raise_clear_errors():
+    with pytest.raises(FrbdError, match="ball_mass must be true or false"):
+        ModelOptions(ball_mass="yes")
+    with pytest.raises(FrbdError, match="ball_mass is built for radial contacts"):
+        simulate(B, Operating(axial_load_n=20.0), OUTER, ModelOptions(ball_mass=True), 0.01, 12_000)
+    assert ModelOptions(ball_mass=True).uses_v2
+
+
+def _every_ball_a_body(monkeypatch):
+    """Run the kernel with every ball a body at all times (refinement windows everywhere), as the
+    slow reference treats them."""
+    import inspect
+
+    from reference_model_v2 import reference_integrate_v2
+
+    k = list(inspect.signature(reference_integrate_v2).parameters).index("def_refcos")
+
+    def kernel(*a):
+        a = list(a)
+        a[k] = np.full_like(a[k], -2.0)
+        return sim.integrate_v2(*a)
+
+    monkeypatch.setattr(sim, "_INTEGRATOR_V2", kernel)
+
+
+@pytest.mark.parametrize("lubrication", ["dry", "grease"])
+def test_ball_mass_kernel_matches_slow_reference_ode(monkeypatch, lubrication):
+    """Balls 20x heavier than steel (a 2 kHz-lower radial mode and a 1.9 N centrifugal force, so
+    that the ball's inertia shows in the loads): with every ball a body the kernel integrates the
+    twin's equations to second order in the step; with its default of balls following their
+    contacts away from a defect it stays within a few per cent (the quasi-static approximation)."""
+    from dataclasses import replace
+
+    from reference_model_v2 import reference_integrate_v2
+
+    heavy = replace(B, density_kg_m3=20 * 7850.0)
+    kw = dict(
+        bearing=heavy, operating=Operating(slip=0.0), defects=Spall("outer", 0.3, 0.4, 0.05, angle_deg=15),
+        duration_s=0.008, fs_hz=12_000, seed=0, outputs=True, sensor=QUIET,
+    )  # fmt: skip
+    model = dict(multirate=True, ball_mass=True, cage="traction", unbalance_grade_mm_s=40.0)
+
+    def opts(m):
+        dt = 1 / (m * 12_000)
+        return ModelOptions("rigid", lubrication, settle_s=0.0, max_mode_order=2, dt_s=dt, **model)
+
+    monkeypatch.setattr(sim, "_INTEGRATOR_V2", reference_integrate_v2)
+    slow = simulate(model=opts(16), **kw)
+    # 20x the mass: the mode sqrt(20) lower (at the largest static ball load of 50 N + the shaft's weight)
+    assert slow.metadata["physics_v2"]["ball_radial_hz"] == pytest.approx(
+        sim.ball_radial_frequency_hz(B, 50.0) / 20**0.5, rel=0.1
+    )
+
+    def err(a, name):
+        return np.max(np.abs(getattr(a, name) - getattr(slow, name))) / np.max(np.abs(getattr(slow, name)))
+
+    _every_ball_a_body(monkeypatch)
+    e8 = simulate(model=opts(8), **kw)
+    e16 = simulate(model=opts(16), **kw)
+    for name in ("ball_load_n", "acceleration"):
+        assert err(e16, name) < 0.01, name
+        assert err(e16, name) < 0.4 * err(e8, name) + 1e-3, name  # second order, to the twin's 0.1 %
+    # steel balls: the kernel's default (balls away from a defect follow their contacts) against
+    # every ball a body, as above
+    kw["bearing"] = B
+    slow = simulate(model=opts(16), **kw)
+    monkeypatch.setattr(sim, "_INTEGRATOR_V2", sim.integrate_v2)
+    hybrid = simulate(model=opts(16), **kw)
+    assert 0 < hybrid.metadata["physics_v2"]["refined_step_fraction"] < 0.5
+    assert err(hybrid, "ball_load_n") < 0.01  # measured 0.6 % (dry)
+    assert err(hybrid, "acceleration") < 0.08  # 5.1 % of the peak (dry): inertia at the contact loop
+
+
+def test_ball_mass_halving_the_step_changes_rms_and_line_by_under_2_percent():
+    rng = np.random.default_rng(131)
+    for _ in range(2):
+        bearing = ("6203-2RS", "6205-2RS")[rng.integers(2)]
+        loc = ("outer", "inner")[rng.integers(2)]
+        length = float(rng.uniform(0.18, 0.6))
+        d = Spall(loc, 0.3, length, float(rng.uniform(0.05, min(0.25, length / 2))))
+        op = Operating(speed_rpm=float(rng.uniform(1300, 2600)), load_n=float(rng.uniform(20, 200)))
+        races, lub = ("rigid", "flexible")[rng.integers(2)], ("dry", "grease")[rng.integers(2)]
+        opts = ModelOptions.v2(races, lub, ball_mass=True)
+        c = sim.convergence_check(bearing, op, d, opts, 1.0, 12_000, seed=2)
+        case = (bearing, loc, round(length, 3), round(op.speed_rpm), round(op.load_n), races, lub)
+        assert c["rms_change"] < 0.02, case
+        assert c["envelope_line_change"] < 0.02, case
+
+
+def test_radial_ball_mass_changes_the_paper_case_by_a_few_per_cent():
+    """docs/physics.md: the radial inertia of the balls is small against their loads, so the
+    paper's case changes by a few per cent, and the L 0.6 mm dip of Fig. 13 stays."""
+    x = {}
+    for bm in (False, True):
+        for length, (h, r) in ((0.4, (0.3, 0.15)), (0.6, (0.4, 0.2))):
+            opts = ModelOptions.v2(ball_mass=bm)
+            res = simulate(B, Operating(), Spall("outer", h, length, r), opts, 0.5, 12_000)
+            x[bm, length] = rms(res.acceleration)
+    assert x[True, 0.4] == pytest.approx(x[False, 0.4], rel=0.05)
+    assert x[True, 0.6] == pytest.approx(x[False, 0.6], rel=0.05)
+    assert x[True, 0.6] < x[True, 0.4]

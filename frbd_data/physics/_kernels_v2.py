@@ -55,6 +55,59 @@ def _traction(s, mu_lim, s_c):
 
 
 @njit(cache=True, error_model="numpy")
+def _hertz_kv(delta, rate, k, eta_w, c_film):
+    """One ball-race contact as a Kelvin-Voigt Hertz element: its load k delta^1.5 + (eta_w 1.5 k
+    delta^0.5 + c_film) d delta/dt (N, never negative, 0 when open) and its tangent stiffness (N/m)."""
+    if delta <= 0.0:
+        return 0.0, 0.0
+    sq = math.sqrt(delta)
+    kt = 1.5 * k * sq
+    f = k * delta * sq + (eta_w * kt + c_film) * rate
+    return (f if f > 0.0 else 0.0), kt
+
+
+@njit(cache=True, error_model="numpy")
+def _ball_contacts(zb, vb, ui, uo, vi, vo, drop_i, drop_o, gap_i, k_i, k_o, eta_w, c_film):
+    """Inner and outer contact loads (N) and tangent stiffnesses (N/m) of a ball with mass whose
+    centre sits zb (m, outward, velocity vb) from the pitch circle: outer deflection zb - uo - drop_o,
+    inner ui - zb - drop_i + gap_i (ui, uo: radial displacement of the inner and outer raceway at
+    the ball, vi, vo their velocities; gap_i: the clearance and film, r0 - a0 + h)."""
+    q_o, kt_o = _hertz_kv(zb - uo - drop_o, vb - vo, k_o, eta_w, c_film)
+    q_i, kt_i = _hertz_kv(ui - zb - drop_i + gap_i, vi - vb, k_i, eta_w, c_film)
+    return q_i, q_o, kt_i, kt_o
+
+
+@njit(cache=True, error_model="numpy")
+def _quasi_static_split(f, fc, s_i):
+    """Inner and outer contact loads (N) of a ball that follows its contacts (no inertia) carrying
+    f (N, the series law) with the centrifugal force fc (N) at its centre: the tangent stiffnesses
+    of two Hertz contacts at the same load are in the fixed ratio K_i^(2/3) : K_o^(2/3), so fc
+    unloads the inner contact by s_i fc and loads the outer one by (1 - s_i) fc (first order in
+    fc / f, 0.2-0.5 % at the paper's loads); a ball free of the inner race rides on the outer one."""
+    if f <= 0.0:
+        return 0.0, fc
+    q_i = f - s_i * fc
+    if q_i <= 0.0:
+        return 0.0, fc
+    return q_i, f + (1.0 - s_i) * fc
+
+
+@njit(cache=True, error_model="numpy")
+def _ball_start(q_el, fc, s_i, k_o, uo, drop_o, vo, vi):
+    """Position (m) and velocity (m/s) of a ball at the state the quasi-static split leaves it in:
+    on the outer race at the outer contact's deflection (Q_o / K_o)^(2/3), moving with the outer
+    race plus the share s_i of the relative race velocity (the contacts' compliance ratio)."""
+    if q_el - s_i * fc > 0.0:
+        q_o = q_el + (1.0 - s_i) * fc
+        v = (1.0 - s_i) * vo + s_i * vi
+    else:
+        q_o = fc
+        v = vo
+    d_o = (q_o / k_o) ** (2.0 / 3.0) if q_o > 0.0 else 0.0
+    return uo + drop_o + d_o, v
+
+
+@njit(cache=True, error_model="numpy")
 def integrate_v2(
     n_steps,
     dt_s,
@@ -122,6 +175,10 @@ def integrate_v2(
     mode_w2,
     stab_w2,
     refine_hold,
+    ball_dyn,
+    m_ball,
+    k_in,
+    k_out,
 ):
     """Integrate n_steps coarse steps of dt_s (module docstring). Returns the raw sensor
     acceleration (one value per coarse step), and every ``rec_every`` coarse steps the ball loads
@@ -140,6 +197,23 @@ def integrate_v2(
     u_b = np.zeros(nb)
     rate = np.zeros(nb)
     ball_force = np.zeros(nb)
+    # balls with mass: radial position (m, outward from the pitch circle), velocity, predicted
+    # velocity and net force of the dynamic balls; the quasi-static state of the others
+    bm = ball_dyn != 0
+    dyn = np.zeros(nb, np.bool_)
+    zb = np.zeros(nb)
+    vzb = np.zeros(nb)
+    vzbp = np.zeros(nb)
+    fb = np.zeros(nb)
+    st_qel = np.zeros(nb)
+    st_uo = np.zeros(nb)
+    st_vo = np.zeros(nb)
+    st_vi = np.zeros(nb)
+    st_dropo = np.zeros(nb)
+    st_ko = np.zeros(nb)
+    inv_mb = 1.0 / m_ball if bm else 0.0
+    s_i = k_in ** (2.0 / 3.0) / (k_in ** (2.0 / 3.0) + k_out ** (2.0 / 3.0)) if bm else 0.0
+    fc = 0.0
     n_max = max(n_outer, n_inner, 1)
     cn = np.zeros(n_max + 1)
     sn = np.zeros(n_max + 1)
@@ -233,6 +307,13 @@ def integrate_v2(
                 v[i] = phi_cur[i, 2] * qi + phi_cur[i, 3] * vi
                 qc[i] = corr_cur[i] * q[i]
                 vp[i] = v[i] + h * gen[i] * lin_minv[i]
+            if bm:
+                for j in range(nb):
+                    if dyn[j]:
+                        vb = vzb[j] + h * fb[j] * inv_mb
+                        zb[j] += dtk * vb
+                        vzb[j] = vb
+                        vzbp[j] = vb + h * fb[j] * inv_mb
             vpx = vxs + h * ux * inv_ms
             vpy = vys + h * uy * inv_ms
             t_new = t + dtk
@@ -316,6 +397,9 @@ def integrate_v2(
         mean_rate = 0.0
         q_sum = 0.0
         k_dyn = 0.0
+        if bm:
+            w_cg = w_c if cage_dyn != 0 else cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
+            fc = m_ball * pitch_m * w_cg * w_cg * (t / unb_ramp_s if t < unb_ramp_s else 1.0)
         for j in range(nb):
             s0 = slip[k0, j]
             s1 = slip[k0 + 1, j]
@@ -339,9 +423,11 @@ def integrate_v2(
             sj = sin_b[j]
             u = u_b[j]
             rb = r0_m + u + wbound + film_max
-            if rb <= 0.0 or rb * rb + axial_m * axial_m <= a0_m * a0_m:
+            if (rb <= 0.0 or rb * rb + axial_m * axial_m <= a0_m * a0_m) and not bm:
                 continue
             du = dvx * cj + dvy * sj
+            uom = 0.0
+            vom = 0.0
             cn[1] = cj
             sn[1] = sj
             for n in range(2, n_max + 1):
@@ -351,11 +437,14 @@ def integrate_v2(
                 io = i_outer + 2 * (n - 2)
                 u -= qc[io] * cn[n] + qc[io + 1] * sn[n]
                 du -= vp[io] * cn[n] + vp[io + 1] * sn[n]
+                uom += qc[io] * cn[n] + qc[io + 1] * sn[n]
+                vom += vp[io] * cn[n] + vp[io + 1] * sn[n]
             for n in range(2, n_inner + 1):
                 ii = i_inner + 2 * (n - 2)
                 u += qc[ii] * cn[n] + qc[ii + 1] * sn[n]
                 du += vp[ii] * cn[n] + vp[ii + 1] * sn[n]
             drop = 0.0
+            drop_o = 0.0
             for d in range(n_def):
                 typ = def_type[d]
                 if typ == OUTER:
@@ -363,7 +452,9 @@ def integrate_v2(
                     sd = def_sin[d]
                     if cj * cd + sj * sd > def_wincos[d]:
                         x = def_arc_radius[d] * math.asin(max(-1.0, min(1.0, sj * cd - cj * sd)))
-                        drop += spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_outer[d])
+                        dd = spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_outer[d])
+                        drop += dd
+                        drop_o += dd
                 elif typ == INNER:
                     cd = def_cos[d] * ct - def_sin[d] * st
                     sd = def_sin[d] * ct + def_cos[d] * st
@@ -385,7 +476,9 @@ def integrate_v2(
                         cd = tmp
                     if cd > def_wincos[d]:
                         x = def_arc_radius[d] * math.asin(max(-1.0, min(1.0, sd)))
-                        drop += gate * spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_outer[d])
+                        dd = gate * spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_outer[d])
+                        drop += dd
+                        drop_o += dd
                     elif -cd > def_wincos[d]:
                         x = def_arc_radius[d] * math.asin(max(-1.0, min(1.0, -sd)))
                         drop += gate * spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_inner[d])
@@ -398,6 +491,52 @@ def integrate_v2(
                 a = math.sqrt(r * r + axial_m * axial_m)
                 ratio = r / a
             delta = a - a0_m
+            if bm:
+                # ---- a ball with mass between its two contacts (axial_m is 0) ----
+                uo = qc[0] * cj + qc[1] * sj + uom
+                vo = vp[0] * cj + vp[1] * sj + vom
+                kapf = kappa_tab[it] + (kappa_tab[it + 1] - kappa_tab[it]) * wt
+                c_film = 2.0 * (cehl_tab[it] + (cehl_tab[it + 1] - cehl_tab[it]) * wt)  # two in series: cehl
+                if dyn[j]:
+                    hf = film_tab[it] + (film_tab[it + 1] - film_tab[it]) * wt
+                    q_i, q_o, kt_i, kt_o = _ball_contacts(
+                        zb[j], vzbp[j], u + uo, uo, du + vo, vo, drop - drop_o, drop_o, r0_m - a0_m + hf,
+                        k_in * kapf, k_out * kapf, eta_over_omega, c_film,
+                    )  # fmt: skip
+                    fb[j] = q_i - q_o + fc
+                    if kt_i + kt_o > 0.0:
+                        k_dyn += kt_i * kt_o / (kt_i + kt_o)
+                else:
+                    f_el = 0.0
+                    f = 0.0
+                    if delta > 0.0:
+                        sq = math.sqrt(delta)
+                        kap = k_total * kapf
+                        f_el = kap * delta * sq
+                        f = f_el + (eta_over_omega * 1.5 * kap * sq + 0.5 * c_film) * du
+                        k_dyn += 1.5 * kap * sq
+                    q_i, q_o = _quasi_static_split(f, fc, s_i)
+                    st_qel[j] = f_el
+                    st_uo[j] = uo
+                    st_vo[j] = vo
+                    st_vi[j] = du + vo
+                    st_dropo[j] = drop_o
+                    st_ko[j] = k_out * kapf
+                ball_force[j] = q_i
+                q_sum += q_i
+                fx -= q_i * cj
+                fy -= q_i * sj
+                gen[0] += q_o * cj
+                gen[1] += q_o * sj
+                for n in range(2, n_outer + 1):
+                    io = i_outer + 2 * (n - 2)
+                    gen[io] += q_o * cn[n]
+                    gen[io + 1] += q_o * sn[n]
+                for n in range(2, n_inner + 1):
+                    ii = i_inner + 2 * (n - 2)
+                    gen[ii] -= q_i * cn[n]
+                    gen[ii + 1] -= q_i * sn[n]
+                continue
             if delta <= 0.0:
                 continue
             sq = math.sqrt(delta)
@@ -449,6 +588,10 @@ def integrate_v2(
             vys += h * uy * inv_ms
             for i in range(n_lin):
                 v[i] += h * gen[i] * lin_minv[i]
+            if bm:
+                for j in range(nb):
+                    if dyn[j]:
+                        vzb[j] += h * fb[j] * inv_mb
             if sub < nsub_cur:
                 sub += 1
                 continue
@@ -493,6 +636,36 @@ def integrate_v2(
                     refine = True
             if refine:
                 break
+        if bm:
+            # each ball is a body while it is in a refinement window, else it follows its contacts
+            for j in range(nb):
+                inwin = False
+                for d in range(n_def):
+                    typ = def_type[d]
+                    if typ == OUTER or typ == INNER:
+                        cd = def_cos[d]
+                        sd = def_sin[d]
+                        if typ == INNER:
+                            cd = def_cos[d] * ct - def_sin[d] * st
+                            sd = def_sin[d] * ct + def_cos[d] * st
+                        if cos_b[j] * cd + sin_b[j] * sd > def_refcos[d]:
+                            inwin = True
+                    elif def_ball[d] == j:
+                        cd = def_cos[d] * cphi - def_sin[d] * sphi
+                        sd = def_sin[d] * cphi + def_cos[d] * sphi
+                        dp = def_phase[k0, d] + (def_phase[k0 + 1, d] - def_phase[k0, d]) * wk
+                        if dp != 0.0:
+                            cd = cd * math.cos(dp) - sd * math.sin(dp)
+                        if abs(cd) > def_refcos[d]:
+                            inwin = True
+                if inwin and not dyn[j]:
+                    zb[j], vzb[j] = _ball_start(
+                        st_qel[j], fc, s_i, st_ko[j], st_uo[j], st_dropo[j], st_vo[j], st_vi[j]
+                    )
+                    fb[j] = 0.0
+                dyn[j] = inwin
+                if inwin:
+                    refine = True
         kind_prev = kind
         kind = 0
         if refine:

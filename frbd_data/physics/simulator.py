@@ -217,7 +217,11 @@ class ModelOptions:
     rotor holds the shaft (``Rig.shaft_support_stiffness_n_m``); ``cage``: 'kinematic' (default) or
     'traction', the cage and ball set driven by the traction of the loaded balls against
     Palmgren's friction moments, with the traction curve ``traction_limit`` (None: 0.04 grease, 0.1
-    dry) and ``traction_slip_scale`` (None: 0.02 grease, 0.005 dry)."""
+    dry) and ``traction_slip_scale`` (None: 0.02 grease, 0.005 dry); ``ball_mass``: each ball a body
+    with mass and a radial degree of freedom between its two contacts (Kelvin-Voigt Hertz contacts,
+    centrifugal force m_b (d_m/2) omega_cage^2 on it) while it is on or near a defect, where the
+    multirate kernel refines the step; elsewhere it follows its contacts (quasi-static, with the
+    centrifugal force split between them); radial loads only (``axial_load_n`` 0)."""
 
     races: str = "flexible"
     lubrication: str = "grease"
@@ -239,10 +243,13 @@ class ModelOptions:
     cage: str = "kinematic"
     traction_limit: float | None = None
     traction_slip_scale: float | None = None
+    ball_mass: bool = False
 
     def __post_init__(self):
         if not isinstance(self.multirate, bool):
             raise FrbdError(f"multirate must be true or false, got {self.multirate!r}")
+        if not isinstance(self.ball_mass, bool):
+            raise FrbdError(f"ball_mass must be true or false, got {self.ball_mass!r}")
         _finite("unbalance_grade_mm_s", self.unbalance_grade_mm_s, lo=0.0, hi=4000.0, unit=" mm/s")
         if self.unbalance_mass_kg is not None:
             _finite("unbalance_mass_kg", self.unbalance_mass_kg, lo=0.0, lo_open=True, unit=" kg")
@@ -290,7 +297,11 @@ class ModelOptions:
     def uses_v2(self) -> bool:
         """True when an option of the v2 kernel is on (the default model runs the v1 kernel)."""
         return (
-            self.multirate or self.unbalance_grade_mm_s > 0 or self.runout_um > 0 or self.cage != "kinematic"
+            self.multirate
+            or self.unbalance_grade_mm_s > 0
+            or self.runout_um > 0
+            or self.cage != "kinematic"
+            or self.ball_mass
         )
 
 
@@ -577,6 +588,7 @@ def _step_size(b, op, opts, rig, dlist, qs, lin, cehl, fs_hz) -> dict:
         "n_sub": n_sub,
         "omega_max": max(omega_contact, omega_mode),
         "omega_ext": omega_ext,
+        "m_rule": m_rule,
     }
 
 
@@ -645,11 +657,33 @@ STABILITY_OMEGA_DT = 1.9
 #: REFINE_HOLD_MIN_S (rigid races: the contacts and the housing)
 REFINE_HOLD_DECAYS = 1.5
 REFINE_HOLD_MIN_S = 3e-4
+#: balls with mass: the fine step keeps omega_ball dt at most this (explicit kick-drift-kick of the
+#: ball's radial mode; stable to 2, accurate to about (omega dt)^2 / 24 = 1 % in frequency at 0.5),
+#: omega_ball at the largest static ball load
+BALL_OMEGA_DT = 0.5
+#: balls with mass: and keeps c dt / m_b (c: both contacts' damping on the ball) at most this: the
+#: explicit damping of the kick-drift-kick is stable to about 1 (measured: 0.85 runs, 1.6 diverges);
+#: the contacts' dampers over-damp the ball (zeta_b 1.7 at the paper's case), so this one binds
+BALL_DAMPING_DT = 0.7
+#: balls with mass: a ball stays a body this many decay times 1/(zeta_b omega_b) of its radial mode
+#: after leaving a defect (and at least the refinement window's 2.5 coarse steps), so that its
+#: vibration has died out (e^-5 = 0.7 %) when it returns to following its contacts
+BALL_DECAYS = 5.0
 
 
 def ball_mass_kg(bearing: Bearing) -> float:
     """Mass of one ball, rho pi D^3 / 6 (kg)."""
     return bearing.density_kg_m3 * math.pi * bearing.ball_diameter_m**3 / 6.0
+
+
+def ball_radial_frequency_hz(bearing: Bearing, load_n: float) -> float:
+    """Natural frequency (Hz) of a ball's radial mode between its two Hertz contacts at the ball
+    load load_n (N): the tangent stiffnesses k = 1.5 K^(2/3) Q^(1/3) of the inner and the outer
+    contact act in parallel on the ball mass, f = sqrt((k_i + k_o) / m_b) / (2 pi)."""
+    bs = contact.ball_stiffness(bearing)
+    q = max(float(load_n), 0.0) ** (1.0 / 3.0)
+    k = 1.5 * (bs.k_inner ** (2.0 / 3.0) + bs.k_outer ** (2.0 / 3.0)) * q
+    return math.sqrt(k / ball_mass_kg(bearing)) / (2 * math.pi)
 
 
 def centrifugal_force_n(bearing: Bearing, speed_rpm: float) -> float:
@@ -726,6 +760,32 @@ def _refine_hold_s(lin: dict, opts: ModelOptions) -> float:
     return max(REFINE_HOLD_MIN_S, REFINE_HOLD_DECAYS / (opts.ring_damping_ratio * float(w.min())))
 
 
+def _ball_dynamics(b, op, opts, qs, step, cehl, eta_over_omega, fs_hz) -> dict | None:
+    """Balls with mass: their radial mode (Hz) and damping ratio at the largest static ball load,
+    the fine substeps per coarse step of the rule (BALL_OMEGA_DT) and how long a ball stays a body
+    after a defect (BALL_DECAYS); None when ``ball_mass`` is off."""
+    if not opts.ball_mass:
+        return None
+    if op.axial_load_n > 0:
+        raise FrbdError(
+            f"ball_mass is built for radial contacts: axial_load_n must be 0, got {op.axial_load_n} N"
+        )
+    q = float(np.max(qs.ball_load_n, initial=0.0))
+    f_hz = ball_radial_frequency_hz(b, max(q, 1e-3))
+    w_b = 2 * math.pi * f_hz
+    mb = ball_mass_kg(b)
+    # both contacts' structural damping at their tangent stiffness plus their film damping
+    # (each twice the series value cehl of the massless ball), in parallel on the ball
+    c = eta_over_omega * mb * w_b * w_b + 4.0 * float(np.max(cehl, initial=0.0))
+    zeta = c / (2.0 * mb * w_b)
+    dt_rule = 1.0 / (step["m_rule"] * fs_hz)
+    substeps = max(2, math.ceil(dt_rule * max(w_b / BALL_OMEGA_DT, 2.0 * zeta * w_b / BALL_DAMPING_DT)))
+    # decay rate of the slower root (the contacts' dampers over-damp the mode: zeta > 1 at the
+    # paper's case, structural damping tuned to the far lower omega_ext)
+    sigma = w_b * (zeta - math.sqrt(zeta * zeta - 1.0)) if zeta > 1.0 else zeta * w_b
+    return {"f_hz": f_hz, "zeta": zeta, "substeps": substeps, "hold_s": BALL_DECAYS / sigma}
+
+
 def _run_v2(
     b, op, opts, rig, dlist, qs, lin, step, defs, n_steps, dt, rec_every, omega, cage_ratio, spin_ratio,
     total_radial, y_s0, lin_minv, q0, sens_w, slip, slip_dt, bs, r0, a0, kappa, film, cehl,
@@ -737,7 +797,9 @@ def _run_v2(
     # step kinds: 0 coarse, 1 a ball at a defect edge (the edge rule), 2 half steps (ring-down,
     # stiffened ring modes); an edge the coarse step already resolves needs no refinement
     edge_refine = n_sub > 1
-    nsub_k = np.array([1, max(n_sub, 2), 2], np.int64)
+    ball = _ball_dynamics(b, op, opts, qs, step, cehl, eta_over_omega, fs_hz)
+    n_fine = max(n_sub, 2) if ball is None else max(n_sub, ball["substeps"])
+    nsub_k = np.array([1, n_fine, 2], np.int64)
     phi_k = np.array(
         [[_transition(w, z, dt / k) for w, z in zip(lin["w"], lin["zeta"], strict=True)] for k in nsub_k]
     ).reshape(3, lin["w"].size, 4)
@@ -750,10 +812,11 @@ def _run_v2(
     # refinement windows: the defect's half length plus two coarse steps of relative motion
     typ, arc, half = defs[0], defs[8], defs[3]
     w_rel = {OUTER: omega * cage_ratio, INNER: omega * abs(1.0 - cage_ratio), BALL: omega * abs(spin_ratio)}
+    t_after = 2.5 * dt if ball is None else max(2.5 * dt, ball["hold_s"])
     refcos = np.array(
         [
-            math.cos(min(1.1 * half[k] / arc[k] + 2.5 * dt * w_rel[int(typ[k])], 0.5 * math.pi))
-            if edge_refine
+            math.cos(min(1.1 * half[k] / arc[k] + t_after * w_rel[int(typ[k])], 0.5 * math.pi))
+            if edge_refine or ball is not None
             else 2.0  # never
             for k in range(len(typ))
         ]
@@ -780,17 +843,21 @@ def _run_v2(
         1 if opts.cage == "traction" else 0, cage_inertia_kg_m2(b), mu_lim, s_c, drag, pitch, w0,
         lin["w"] ** 2, (STABILITY_OMEGA_DT / dt) ** 2,
         int(math.ceil(_refine_hold_s(lin, opts) / dt)) if edge_refine else 0,
+        1 if ball is not None else 0, ball_mass_kg(b), bs.k_inner, bs.k_outer,
     )  # fmt: skip
     info = {
-        "fine_substeps": int(nsub_k[1]) if edge_refine else 1,
+        "fine_substeps": int(nsub_k[1]) if edge_refine or ball is not None else 1,
         "refined_step_fraction": n_ref / max(n_steps, 1),
         "unbalance_force_n": f_unb,
         "unbalance_mass_kg": m_unb,
         "cage_drag_torque_nm": drag,
         "cage_steady_slip": s0,
         "traction_limit": mu_lim if opts.cage == "traction" else None,
-        "centrifugal_force_n": centrifugal_force_n(b, op.speed_rpm),  # not in the model (docs)
+        "centrifugal_force_n": centrifugal_force_n(b, op.speed_rpm),  # in the model with ball_mass
     }
+    if ball is not None:
+        info["ball_radial_hz"] = ball["f_hz"]
+        info["ball_damping_ratio"] = ball["zeta"]
     return acc, rec_force, rec_cage, rec_shaft, info
 
 
