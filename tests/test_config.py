@@ -318,3 +318,34 @@ def test_hash_is_canonical(tmp_path):
     for change in (["seed=1"], ["fs_hz=24000"], ["name=u"], ["rig.shaft_mass_kg=2"], ["part_size=5"]):
         assert load_config(a, change)[1].config_sha256 != sha, change
     assert load_config(a, ["bearing=6203-2RS"])[1].config_sha256 != sha
+
+
+def test_v2_model_options_keep_existing_hashes_and_change_them_when_set():
+    """The simulator v2 options joined the config after corpora were built: left at their
+    defaults they stay out of the hash (so every existing config keeps its hash and its seeds);
+    set, they change it and reach the simulations."""
+    sha = parse(BASE)[1].config_sha256
+    # the hash of BASE before the v2 options joined the config (commit b6f603f)
+    assert sha == "0c2cb1c25d7ecbfbfb8e28e9ca6a96704b2491c6fd2aff56c6ed38c79f07c798"
+    explicit = ["model.multirate=false", "model.cage=kinematic", "model.ball_mass=false"]
+    explicit += ["model.unbalance_grade_mm_s=0", "rig.shaft_support_stiffness_n_m=0"]
+    assert parse(BASE, explicit)[1].config_sha256 == sha
+    for change in (
+        "model.multirate=true",
+        "model.ball_mass=true",
+        "model.unbalance_grade_mm_s=6.3",
+        "model.unbalance_mass_kg=5",
+        "model.runout_um=2",
+        "model.cage=traction",
+        "model.traction_limit=0.05",
+        "model.traction_slip_scale=0.01",
+        "rig.shaft_support_stiffness_n_m=1e7",
+    ):
+        assert parse(BASE, [change])[1].config_sha256 != sha, change
+    v2 = ["model.multirate=true", "model.unbalance_grade_mm_s=6.3", "model.cage=traction"]
+    v2 += ["model.ball_mass=true"]
+    spec = parse(BASE, v2)[1]
+    assert {s.case.model for s in expand(spec)} == {ModelOptions.v2(ball_mass=True)}
+    assert spec.config["model"]["ball_mass"] is True and spec.config["model"]["cage"] == "traction"
+    assert "model.cage" in error(BASE, ["model.cage=floating"])
+    assert "model.runout_um" in error(BASE, ["model.runout_um=-1"])

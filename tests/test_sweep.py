@@ -351,3 +351,23 @@ def test_cli_dry_run(small_cfg, tmp_path):
     assert res.exit_code == 0
     assert res.output.startswith("small: 20 signals of 1200 samples from 20 simulations in 7 parts")
     assert not (tmp_path / "x").exists()
+
+
+def test_sweep_with_the_v2_model_options_runs_and_records_them(tmp_path):
+    import json
+
+    from frbd_data.datasets.store import open_dataset
+    from frbd_data.physics.simulator import ModelOptions
+
+    model = {"multirate": True, "unbalance_grade_mm_s": 6.3, "cage": "traction", "ball_mass": True}
+    cfg = {"name": "v2", "bearing": "6205-2RS", "duration_s": 0.05, "model": model}
+    cfg["sweep"] = {"axes": {"location": ["outer"], "speed_rpm": [1797]}}
+    assert expand(spec_of(cfg))[0].case.model == ModelOptions.v2(ball_mass=True)
+    out = tmp_path / "v2"
+    report = run_sweep(write_config(tmp_path / "v2.yaml", cfg), out, workers=1)
+    assert report.status == "written" and report.n_signals == 1
+    ds = open_dataset(out)
+    for k, v in model.items():
+        assert ds.config["model"][k] == v, k
+    manifest = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
+    assert manifest["frbd"]["config"]["model"]["ball_mass"] is True

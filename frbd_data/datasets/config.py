@@ -167,6 +167,15 @@ class ModelConfig(_Strict):
     defect_profile_radius: Literal["ball", "relative"] = _default(ModelOptions, "defect_profile_radius")
     ball_wander: float = Field(_default(ModelOptions, "ball_wander"), ge=0, le=1)
     ball_spin_slip: float = Field(_default(ModelOptions, "ball_spin_slip"), ge=0, le=1)
+    # the simulator v2 options (docs/physics.md, "Simulator v2 options"), all off by default
+    multirate: bool = _default(ModelOptions, "multirate")
+    unbalance_grade_mm_s: float = Field(_default(ModelOptions, "unbalance_grade_mm_s"), ge=0, le=4000)
+    unbalance_mass_kg: float | None = Field(_default(ModelOptions, "unbalance_mass_kg"), gt=0)
+    runout_um: float = Field(_default(ModelOptions, "runout_um"), ge=0, le=100)
+    cage: Literal["kinematic", "traction"] = _default(ModelOptions, "cage")
+    traction_limit: float | None = Field(_default(ModelOptions, "traction_limit"), gt=0, le=1)
+    traction_slip_scale: float | None = Field(_default(ModelOptions, "traction_slip_scale"), gt=0, le=0.5)
+    ball_mass: bool = _default(ModelOptions, "ball_mass")
 
 
 class RigConfig(_Strict):
@@ -178,6 +187,7 @@ class RigConfig(_Strict):
     housing_damping_ratio: float = Field(_default(Rig, "housing_damping_ratio"), ge=0, le=0.99)
     outer_foundation_n_m2: float = Field(_default(Rig, "outer_foundation_n_m2"), ge=0)
     inner_foundation_n_m2: float = Field(_default(Rig, "inner_foundation_n_m2"), ge=0)
+    shaft_support_stiffness_n_m: float = Field(_default(Rig, "shaft_support_stiffness_n_m"), ge=0)
 
 
 class SensorConfig(_Strict):
@@ -192,6 +202,27 @@ class SensorConfig(_Strict):
     gain: float = Field(_default(Sensor, "gain"), ge=0)
     noise_shape_hz: tuple[Annotated[float, Field(ge=0)], ...] = _default(Sensor, "noise_shape_hz")
     noise_shape_db: tuple[float, ...] = _default(Sensor, "noise_shape_db")
+
+
+#: Fields added after corpora were built; left out of the config hash while at their default so
+#: that a config which does not use them keeps its hash, its signals' seeds and its output.
+_HASH_OMITTED_DEFAULTS = {
+    # the simulator v2 options (issue 13)
+    "model": {
+        k: _default(ModelOptions, k)
+        for k in (
+            "multirate",
+            "unbalance_grade_mm_s",
+            "unbalance_mass_kg",
+            "runout_um",
+            "cage",
+            "traction_limit",
+            "traction_slip_scale",
+            "ball_mass",
+        )
+    },
+    "rig": {"shaft_support_stiffness_n_m": _default(Rig, "shaft_support_stiffness_n_m")},
+}
 
 
 SECTIONS: dict[str, type[_Strict]] = {
@@ -801,6 +832,10 @@ def _build(cfg: SweepConfig, *, bearing=None, source="config", base_dir=None) ->
     if problems:
         raise FrbdError(_one_line(source, problems, single))
     canonical = cfg.model_dump(mode="json")
+    for sec, fields in _HASH_OMITTED_DEFAULTS.items():
+        for k, v in fields.items():
+            if canonical[sec].get(k) == v:
+                del canonical[sec][k]
     sha = config_sha256(canonical, bearing)
     n_seg_samples = (
         int(round(cfg.duration_s * cfg.fs_hz))
