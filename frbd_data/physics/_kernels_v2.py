@@ -55,26 +55,46 @@ def _traction(s, mu_lim, s_c):
 
 
 @njit(cache=True, error_model="numpy")
-def _hertz_kv(delta, rate, k, eta_w, c_film):
-    """One ball-race contact as a Kelvin-Voigt Hertz element: its load k delta^1.5 + (eta_w 1.5 k
-    delta^0.5 + c_film) d delta/dt (N, never negative, 0 when open) and its tangent stiffness (N/m)."""
+def _hertz_parts(delta, k, eta_w, c_film):
+    """Elastic load k delta^1.5 (N), damping coefficient eta_w 1.5 k delta^0.5 + c_film (N s/m) and
+    tangent stiffness (N/m) of one ball-race contact (a Kelvin-Voigt Hertz element); 0 when open."""
     if delta <= 0.0:
-        return 0.0, 0.0
+        return 0.0, 0.0, 0.0
     sq = math.sqrt(delta)
     kt = 1.5 * k * sq
-    f = k * delta * sq + (eta_w * kt + c_film) * rate
-    return (f if f > 0.0 else 0.0), kt
+    return k * delta * sq, eta_w * kt + c_film, kt
 
 
 @njit(cache=True, error_model="numpy")
-def _ball_contacts(zb, vb, ui, uo, vi, vo, drop_i, drop_o, gap_i, k_i, k_o, eta_w, c_film):
-    """Inner and outer contact loads (N) and tangent stiffnesses (N/m) of a ball with mass whose
-    centre sits zb (m, outward, velocity vb) from the pitch circle: outer deflection zb - uo - drop_o,
-    inner ui - zb - drop_i + gap_i (ui, uo: radial displacement of the inner and outer raceway at
-    the ball, vi, vo their velocities; gap_i: the clearance and film, r0 - a0 + h)."""
-    q_o, kt_o = _hertz_kv(zb - uo - drop_o, vb - vo, k_o, eta_w, c_film)
-    q_i, kt_i = _hertz_kv(ui - zb - drop_i + gap_i, vi - vb, k_i, eta_w, c_film)
-    return q_i, q_o, kt_i, kt_o
+def _ball_contacts(zb, vh, hm, ui, uo, vi, vo, drop_i, drop_o, gap_i, k_i, k_o, eta_w, c_film, fc):
+    """Inner and outer contact loads (N), tangent stiffnesses (N/m) and the end-of-step velocity
+    (m/s) of a ball with mass whose centre sits zb (m, outward) from the pitch circle: outer
+    deflection zb - uo - drop_o, inner ui - zb - drop_i + gap_i (ui, uo: radial displacement of the
+    inner and outer raceway at the ball, vi, vo their velocities; gap_i: r0 - a0 + h). The
+    contacts' damping acts on the ball implicitly: v = vh + hm (F(v) + fc), hm = half step / m_b,
+    solved in closed form (linear in v), a contact that would pull is released and v solved again;
+    the contacts over-damp the ball (zeta_b > 1), which an explicit step would make it diverge on."""
+    e_o, c_o, kt_o = _hertz_parts(zb - uo - drop_o, k_o, eta_w, c_film)
+    e_i, c_i, kt_i = _hertz_parts(ui - zb - drop_i + gap_i, k_i, eta_w, c_film)
+    v = vh
+    q_i = 0.0
+    q_o = 0.0
+    for _ in range(3):
+        v = (vh + hm * (e_i + c_i * vi + c_o * vo - e_o + fc)) / (1.0 + hm * (c_i + c_o))
+        q_i = e_i + c_i * (vi - v)
+        q_o = e_o + c_o * (v - vo)
+        again = False
+        if q_i < 0.0 and (e_i != 0.0 or c_i != 0.0):
+            e_i = 0.0
+            c_i = 0.0
+            again = True
+        if q_o < 0.0 and (e_o != 0.0 or c_o != 0.0):
+            e_o = 0.0
+            c_o = 0.0
+            again = True
+        if not again:
+            break
+    return max(q_i, 0.0), max(q_o, 0.0), kt_i, kt_o, v
 
 
 @njit(cache=True, error_model="numpy")
@@ -197,13 +217,12 @@ def integrate_v2(
     u_b = np.zeros(nb)
     rate = np.zeros(nb)
     ball_force = np.zeros(nb)
-    # balls with mass: radial position (m, outward from the pitch circle), velocity, predicted
-    # velocity and net force of the dynamic balls; the quasi-static state of the others
+    # balls with mass: radial position (m, outward from the pitch circle), velocity and net force of
+    # the dynamic balls; the quasi-static state of the others
     bm = ball_dyn != 0
     dyn = np.zeros(nb, np.bool_)
     zb = np.zeros(nb)
     vzb = np.zeros(nb)
-    vzbp = np.zeros(nb)
     fb = np.zeros(nb)
     st_qel = np.zeros(nb)
     st_uo = np.zeros(nb)
@@ -313,7 +332,6 @@ def integrate_v2(
                         vb = vzb[j] + h * fb[j] * inv_mb
                         zb[j] += dtk * vb
                         vzb[j] = vb
-                        vzbp[j] = vb + h * fb[j] * inv_mb
             vpx = vxs + h * ux * inv_ms
             vpy = vys + h * uy * inv_ms
             t_new = t + dtk
@@ -423,8 +441,34 @@ def integrate_v2(
             sj = sin_b[j]
             u = u_b[j]
             rb = r0_m + u + wbound + film_max
-            if (rb <= 0.0 or rb * rb + axial_m * axial_m <= a0_m * a0_m) and not bm:
-                continue
+            if rb <= 0.0 or rb * rb + axial_m * axial_m <= a0_m * a0_m:
+                if not bm:
+                    continue
+                if not dyn[j]:
+                    # clear of the inner race: the ball rides on the outer one with the centrifugal
+                    # force alone (its quasi-static state, should it enter a window next)
+                    uo = qc[0] * cj + qc[1] * sj
+                    vo = vp[0] * cj + vp[1] * sj
+                    gen[0] += fc * cj
+                    gen[1] += fc * sj
+                    cn[1] = cj
+                    sn[1] = sj
+                    for n in range(2, n_outer + 1):
+                        cn[n] = cn[n - 1] * cj - sn[n - 1] * sj
+                        sn[n] = sn[n - 1] * cj + cn[n - 1] * sj
+                        io = i_outer + 2 * (n - 2)
+                        uo += qc[io] * cn[n] + qc[io + 1] * sn[n]
+                        vo += vp[io] * cn[n] + vp[io + 1] * sn[n]
+                        gen[io] += fc * cn[n]
+                        gen[io + 1] += fc * sn[n]
+                    it, wt = table_index(n_tab, -sj)
+                    st_qel[j] = 0.0
+                    st_uo[j] = uo
+                    st_vo[j] = vo
+                    st_vi[j] = vo
+                    st_dropo[j] = 0.0  # a window opens 2.5 coarse steps before a defect
+                    st_ko[j] = k_out * (kappa_tab[it] + (kappa_tab[it + 1] - kappa_tab[it]) * wt)
+                    continue
             du = dvx * cj + dvy * sj
             uom = 0.0
             vom = 0.0
@@ -499,9 +543,9 @@ def integrate_v2(
                 c_film = 2.0 * (cehl_tab[it] + (cehl_tab[it + 1] - cehl_tab[it]) * wt)  # two in series: cehl
                 if dyn[j]:
                     hf = film_tab[it] + (film_tab[it + 1] - film_tab[it]) * wt
-                    q_i, q_o, kt_i, kt_o = _ball_contacts(
-                        zb[j], vzbp[j], u + uo, uo, du + vo, vo, drop - drop_o, drop_o, r0_m - a0_m + hf,
-                        k_in * kapf, k_out * kapf, eta_over_omega, c_film,
+                    q_i, q_o, kt_i, kt_o, _ = _ball_contacts(
+                        zb[j], vzb[j], h * inv_mb, u + uo, uo, du + vo, vo, drop - drop_o, drop_o,
+                        r0_m - a0_m + hf, k_in * kapf, k_out * kapf, eta_over_omega, c_film, fc,
                     )  # fmt: skip
                     fb[j] = q_i - q_o + fc
                     if kt_i + kt_o > 0.0:

@@ -657,14 +657,10 @@ STABILITY_OMEGA_DT = 1.9
 #: REFINE_HOLD_MIN_S (rigid races: the contacts and the housing)
 REFINE_HOLD_DECAYS = 1.5
 REFINE_HOLD_MIN_S = 3e-4
-#: balls with mass: the fine step keeps omega_ball dt at most this (explicit kick-drift-kick of the
-#: ball's radial mode; stable to 2, accurate to about (omega dt)^2 / 24 = 1 % in frequency at 0.5),
+#: balls with mass: the fine step keeps omega_ball dt at most this (the ball's radial mode, elastic
+#: part explicit in the kick-drift-kick, stable to 2; its contacts' damping is implicit),
 #: omega_ball at the largest static ball load
 BALL_OMEGA_DT = 0.5
-#: balls with mass: and keeps c dt / m_b (c: both contacts' damping on the ball) at most this: the
-#: explicit damping of the kick-drift-kick is stable to about 1 (measured: 0.85 runs, 1.6 diverges);
-#: the contacts' dampers over-damp the ball (zeta_b 1.7 at the paper's case), so this one binds
-BALL_DAMPING_DT = 0.7
 #: balls with mass: a ball stays a body this many decay times 1/(zeta_b omega_b) of its radial mode
 #: after leaving a defect (and at least the refinement window's 2.5 coarse steps), so that its
 #: vibration has died out (e^-5 = 0.7 %) when it returns to following its contacts
@@ -779,7 +775,7 @@ def _ball_dynamics(b, op, opts, qs, step, cehl, eta_over_omega, fs_hz) -> dict |
     c = eta_over_omega * mb * w_b * w_b + 4.0 * float(np.max(cehl, initial=0.0))
     zeta = c / (2.0 * mb * w_b)
     dt_rule = 1.0 / (step["m_rule"] * fs_hz)
-    substeps = max(2, math.ceil(dt_rule * max(w_b / BALL_OMEGA_DT, 2.0 * zeta * w_b / BALL_DAMPING_DT)))
+    substeps = max(2, math.ceil(dt_rule * w_b / BALL_OMEGA_DT))
     # decay rate of the slower root (the contacts' dampers over-damp the mode: zeta > 1 at the
     # paper's case, structural damping tuned to the far lower omega_ext)
     sigma = w_b * (zeta - math.sqrt(zeta * zeta - 1.0)) if zeta > 1.0 else zeta * w_b
