@@ -11,9 +11,10 @@ squared-envelope BPFO amplitude when dt is halved (``dt_halving_rms_change``,
 ``case`` and ``physics``: the rows of the paper's case with the default model (``v1``), then
 (issue 13) the paper's case and CWRU-like 6205-2RS cases (0.007 in = 0.1778 mm pits with r 0.07
 mm on the outer race, the inner race and a ball; healthy) with the default model and with every
-v2 option on (``ModelOptions.v2()``: multirate stepping, unbalance G 6.3, traction cage), with
-``fine_substeps`` and ``refined_step_fraction`` of the multirate rows. Targets: issue 2, FRBD with
-grease at 12 kHz at most 0.02 s per simulated second; issue 13, with every v2 option on the
+v2 option on (``ModelOptions.v2()``: multirate stepping, unbalance G 6.3, traction cage), and
+``v2+ball_mass``: v2 with balls with mass (``ball_mass=True``), with ``fine_substeps`` and
+``refined_step_fraction`` of the multirate rows; ``--issue13`` runs only those rows. Targets:
+issue 2, FRBD with grease at 12 kHz at most 0.02 s per simulated second; issue 13, with every v2 option on the
 paper's case and the CWRU-like cases at most 0.02 s, the default model at most 0.012 s. Quote
 ratios from one run; the machine is shared and noisy.
 """
@@ -37,6 +38,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="print one JSON list (default: a table)")
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--issue13", action="store_true", help="only the issue 13 rows (v1, v2, v2+ball_mass)")
     ap.add_argument("--duration-s", type=float, default=2.0)
     args = ap.parse_args(argv)
     # a fresh numba cache so that compile_s is a real compilation
@@ -53,7 +55,7 @@ def main(argv=None) -> int:
     simulate(b, Operating(), defect, ModelOptions(), 0.05, 12_000.0, 0)
     compile_s = first - (time.perf_counter() - t0)
     rows = []
-    for fs in (12_000.0, 48_000.0):
+    for fs in () if args.issue13 else (12_000.0, 48_000.0):
         for races in ("rigid", "flexible"):
             for lub in ("dry", "grease"):
                 model = ModelOptions(races, lub)
@@ -89,10 +91,10 @@ def main(argv=None) -> int:
         ("cwru_healthy", b5, None),
     ]
     for case, bb, d in cases:
-        for physics in ("v1", "v2"):
-            if case == "paper_outer" and physics == "v1":
+        for physics in ("v1", "v2", "v2+ball_mass"):
+            if case == "paper_outer" and physics == "v1" and not args.issue13:
                 continue  # the flexible-grease 12 kHz row above
-            model = model_for(physics)
+            model = model_for("v2", ball_mass=True) if physics == "v2+ball_mass" else model_for(physics)
             simulate(bb, Operating(), d, model, 0.05, 12_000.0, 0)  # compile the v2 kernel
             walls = []
             for rep in range(args.repeats):
