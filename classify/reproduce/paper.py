@@ -1001,8 +1001,9 @@ def defect_size(s: Settings, cwru_root: Path | None = None) -> Item:
             + ("L 0.8 mm is above 0.4 mm, but " if ends else "")
             + "at L 0.6 mm (H 0.4, r 0.2) the levels dip; the ball's exit from and re-entry into the pit "
             "are two events ~L/v apart that interfere through the housing resonance (~3 kHz) in this lumped "
-            "model (docs/physics.md, Known differences); balls with radial mass would not remove it: "
-            "following the arc edge takes m v^2 / (R_b + r) = 0.38 N, under 1 % of the largest ball load; "
+            "model (docs/physics.md, Known differences); balls with radial mass do not remove it: "
+            "following the arc edge takes m v^2 / (R_b + r) = 0.38 N, under 1 % of the largest ball load, "
+            "and the simulator's balls with mass (ball_mass, measured in docs/physics.md) leave the dip; "
             "the CWRU records do not grow steadily with the fault size either (the Fig. 13c,d claim)"
         ),
     )
