@@ -4,7 +4,11 @@
 # with the target's calibration fragment, which replaces the sensor's transfer path and noise and
 # adds the randomised transfer-path axes (frbd calibrate --randomise: resonance frequencies
 # x/1.25..x1.25, damping ratios and weights x/2..x2 around the fit of the healthy record) and the
-# gain (fault -6..+20 dB re background) and noise-level (x/1.2..x1.2) axes.
+# gain (fault -6..+20 dB re background) and noise-level (x/1.2..x1.2) axes, and the background
+# spectrum's shape around the measured one: a tilt of -1.5..+1.5 dB/octave above 1 kHz and a smooth
+# ripple of -3..+3 dB at one knot per octave (frbd_data.calibration.RANDOMISE_BACKGROUND: the two
+# accelerometers of the healthy record's first half differ by 1.4 dB/octave in slope above 1 kHz
+# and by 1.73 dB std in octave-smoothed shape, the std of a uniform -3..+3 dB; no fault record).
 #   frbd sweep configs/cwru_dr.yaml --calibration configs/cwru_calibration.yaml --out sims/dr
 #
 # How each range was chosen (physics, the bearing catalogue and the healthy record only; no fault

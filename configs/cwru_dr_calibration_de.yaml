@@ -15,6 +15,9 @@ calibration:
     resonances_hz: 1.25
     damping_ratios: 2.0
     weights: 2.0
+  randomise_background:
+    noise_tilt_db_per_octave: 1.5
+    noise_ripple_db: 3.0
   sources:
   - recording_id: cwru/97/DE
     file: 97.mat
@@ -236,6 +239,17 @@ sensor:
   - 0.79156
   - 0.44686
   - 1.0
+  noise_tilt_from_hz: 1000.0
+  noise_ripple_db:
+  - 0.0
+  - 0.0
+  - 0.0
+  - 0.0
+  - 0.0
+  - 0.0
+  - 0.0
+  - 0.0
+  - 0.0
 axes:
   gain:
     low: 0.0026787
@@ -281,6 +295,36 @@ axes:
     low: 0.5
     high: 2.0
     scale: log
+  sensor.noise_tilt_db_per_octave:
+    low: -1.5
+    high: 1.5
+  sensor.noise_ripple_db.0:
+    low: -3.0
+    high: 3.0
+  sensor.noise_ripple_db.1:
+    low: -3.0
+    high: 3.0
+  sensor.noise_ripple_db.2:
+    low: -3.0
+    high: 3.0
+  sensor.noise_ripple_db.3:
+    low: -3.0
+    high: 3.0
+  sensor.noise_ripple_db.4:
+    low: -3.0
+    high: 3.0
+  sensor.noise_ripple_db.5:
+    low: -3.0
+    high: 3.0
+  sensor.noise_ripple_db.6:
+    low: -3.0
+    high: 3.0
+  sensor.noise_ripple_db.7:
+    low: -3.0
+    high: 3.0
+  sensor.noise_ripple_db.8:
+    low: -3.0
+    high: 3.0
 drop_axes:
 - resonance_hz
 - noise_std_m_s2

@@ -87,6 +87,25 @@ N_BANDS = 96
 #: * weight 2: relative heights of the humps change with the sensor's position and the load path;
 #: the noise level spread (``noise_spread``) and the fault-to-background range stay as given.
 RANDOMISE_SPREADS = {"resonances_hz": 1.25, "damping_ratios": 2.0, "weights": 2.0}
+#: Domain randomisation of the background spectrum's *shape* (``randomise=True``; the level has
+#: ``noise_spread``): half-widths of uniform axes around the measured shape, in the simulator's
+#: :class:`~frbd_data.physics.simulator.Sensor` terms. Set from the healthy record only, by the
+#: difference between the two accelerometers of one machine (the drive- and fan-end channels of
+#: the first half of CWRU 97.mat, the benchmark's calibration part), i.e. what moving the sensor
+#: to another housing of the same kind of machine changes; no fault record was looked at:
+#: * ``noise_tilt_db_per_octave`` 1.5 (a tilt of -1.5..+1.5 dB per octave above
+#:   ``noise_tilt_from_hz`` = ``min_resonance_hz``, 1 kHz): the least-squares slopes of the two
+#:   channels' band spectra above 1 kHz (where the transfer path lives) are -0.30 and +1.11
+#:   dB/octave, 1.4 apart; physically the mount (stud, glue, magnet), the accelerometer's own
+#:   resonance and the cable tilt a housing's high-frequency background by that order;
+#: * ``noise_ripple_db`` 3.0 (each knot uniform in -3..+3 dB, one knot per octave of the band
+#:   spectrum, 9 knots from 31 Hz to 6 kHz, interpolated in log-frequency): the two channels'
+#:   shapes differ, after their level and tilt are taken out and smoothed over one octave, by a
+#:   standard deviation of 1.73 dB; a uniform -3..+3 dB has that standard deviation (3/sqrt 3).
+#: Narrower structure than an octave (the shaft harmonics, the humps) is the measured one's.
+RANDOMISE_BACKGROUND = {"noise_tilt_db_per_octave": 1.5, "noise_ripple_db": 3.0}
+#: Knots of the background ripple per octave of the band spectrum.
+RIPPLE_KNOTS_PER_OCTAVE = 1.0
 
 
 @dataclass(frozen=True)
@@ -108,6 +127,11 @@ class Calibration:
     skipped: tuple[dict, ...] = ()
     #: Spreads of the transfer-path axes (:data:`RANDOMISE_SPREADS`), empty: the fitted path fixed.
     randomise: tuple[tuple[str, float], ...] = ()
+    #: Half-widths of the background-shape axes (:data:`RANDOMISE_BACKGROUND`), empty: the
+    #: measured shape fixed.
+    randomise_background: tuple[tuple[str, float], ...] = ()
+    #: Lowest frequency of the background tilt (Hz): ``min_resonance_hz`` of the fit.
+    tilt_from_hz: float = 1000.0
     #: Part of every recording used, as fractions (start, end) of its length.
     part: tuple[float, float] = (0.0, 1.0)
 
@@ -120,6 +144,15 @@ class Calibration:
         lo_db, hi_db = self.fault_to_background_db
         base = self.background_rms_m_s2 / r
         return base * 10 ** (lo_db / 20.0), base * 10 ** (hi_db / 20.0)
+
+    @property
+    def n_ripple_knots(self) -> int:
+        """Knots of the background ripple: :data:`RIPPLE_KNOTS_PER_OCTAVE` per octave of the
+        band spectrum (lowest non-zero band centre to the highest), at least 2."""
+        hz = [f for f in self.noise_shape_hz if f > 0]
+        if len(hz) < 2:
+            return 0
+        return max(2, int(round(math.log2(hz[-1] / hz[0]) * RIPPLE_KNOTS_PER_OCTAVE)) + 1)
 
     def to_fragment(self) -> dict:
         """The sweep-config fragment (plain YAML-able dict)."""
@@ -150,6 +183,16 @@ class Calibration:
                     if key == "damping_ratios":
                         hi = min(hi, 0.5)
                     axes[f"sensor.{key}.{i}"] = {"low": _r(v / spread), "high": _r(hi), "scale": "log"}
+        bg = dict(self.randomise_background)
+        if bg.get("noise_tilt_db_per_octave"):
+            t = float(bg["noise_tilt_db_per_octave"])
+            sensor["noise_tilt_from_hz"] = _r(self.tilt_from_hz)
+            axes["sensor.noise_tilt_db_per_octave"] = {"low": -t, "high": t}
+        if bg.get("noise_ripple_db"):
+            a = float(bg["noise_ripple_db"])
+            sensor["noise_ripple_db"] = [0.0] * self.n_ripple_knots
+            for i in range(self.n_ripple_knots):
+                axes[f"sensor.noise_ripple_db.{i}"] = {"low": -a, "high": a}
         drop = ["resonance_hz"] if self.resonances_hz else []
         drop.append("noise_std_m_s2")
         if gr is not None:
@@ -163,6 +206,7 @@ class Calibration:
             "fault_to_background_db": [float(v) for v in self.fault_to_background_db],
             **({"part": [float(v) for v in self.part]} if self.part != (0.0, 1.0) else {}),
             **({"randomise": dict(self.randomise)} if self.randomise else {}),
+            **({"randomise_background": bg} if bg else {}),
             "sources": [dict(s) for s in self.sources],
             "skipped": [dict(s) for s in self.skipped],
             "notes": list(self.notes),
@@ -321,7 +365,8 @@ def calibrate(
         calibrates on the first half and leaves the second half as an unseen test record.
     randomise : bool
         Domain randomisation: write the fitted resonances, damping ratios and weights as axes
-        spanning :data:`RANDOMISE_SPREADS` around the fit instead of fixed values.
+        spanning :data:`RANDOMISE_SPREADS` around the fit instead of fixed values, and the
+        background shape's tilt and ripple as axes of :data:`RANDOMISE_BACKGROUND`.
 
     Returns
     -------
@@ -452,6 +497,8 @@ def calibrate(
         notes=tuple(notes),
         skipped=tuple(skips),
         randomise=tuple(RANDOMISE_SPREADS.items()) if randomise else (),
+        randomise_background=tuple(RANDOMISE_BACKGROUND.items()) if randomise else (),
+        tilt_from_hz=float(min_resonance_hz),
         part=(p0, p1),
     )
     if reference:

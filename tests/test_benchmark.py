@@ -199,7 +199,7 @@ RULES_CORRECT = {
     ("sim_to_real", "cwru_fe"): 6,
     **{(s, "cwru_de"): 12 for s in REAL_SPLITS},
 }
-FEATURE_SIM_TO_REAL_CORRECT = {"tree": 24, "logistic": 24, "forest": 24, "svm": 21}  # both seeds
+FEATURE_SIM_TO_REAL_CORRECT = {"tree": 25, "logistic": 21, "forest": 26, "svm": 22}  # both seeds
 NOISE_ORDER = ("sim_to_real", "noise_snr_10", "noise_snr_-5")
 
 
@@ -216,11 +216,11 @@ def test_quick_results_are_the_measured_ones(quick):
         assert by[scen, target, "rules"]["n_correct_per_seed"] == [n] * len(QUICK_SEEDS), (scen, target)
     for clf, n in FEATURE_SIM_TO_REAL_CORRECT.items():
         assert _correct(by["sim_to_real", "cwru_de", clf]) >= n - 2, clf
-    # the calibration helps the feature models as a whole (measured 93 against 87 of 4 x 2 x 19)
+    # the calibration helps the feature models as a whole (measured 94 against 87 of 4 x 2 x 19)
     calibrated = sum(_correct(by["sim_to_real", "cwru_de", c]) for c in FEATURE_MODELS)
     uncalibrated = sum(_correct(by["sim_to_real_uncalibrated", "cwru_de", c]) for c in FEATURE_MODELS)
     assert calibrated > uncalibrated, (calibrated, uncalibrated)
-    # more noise, fewer right: summed over the rules and the feature models (measured 119, 116, 48),
+    # more noise, fewer right: summed over the rules and the feature models (measured 120, 118, 42),
     # and every one of them below its clean score at -5 dB
     totals = [sum(_correct(by[s, "cwru_de", c]) for c in ("rules", *FEATURE_MODELS)) for s in NOISE_ORDER]
     assert totals == sorted(totals, reverse=True) and totals[-1] < totals[0] / 2, totals

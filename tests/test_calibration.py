@@ -225,3 +225,79 @@ def test_shipped_domain_randomised_fragments_are_from_the_first_half_of_97():
         assert src["file"] == "97.mat" and src["part"] == [0.0, 0.5]
         assert src["recording_id"] == f"cwru/97/{ch.upper()}"
         assert any(k.startswith("sensor.resonances_hz.") for k in frag["axes"])
+        assert {"sensor.noise_tilt_db_per_octave", "sensor.noise_ripple_db.8"} <= set(frag["axes"])
+
+
+def test_randomise_background_shape_tilt_and_ripple_axes(tmp_path):
+    """--randomise also randomises the background spectrum's shape: a tilt (dB/octave above 1 kHz)
+    and a smooth ripple (one knot per octave), each within RANDOMISE_BACKGROUND, seeded."""
+    from frbd_data.calibration import RANDOMISE_BACKGROUND
+    from frbd_data.datasets.sweep import expand
+
+    cal = calibrate(_resonant_recording(), n_resonances=1, randomise=True)
+    frag = cal.to_fragment()
+    tilt, ripple = RANDOMISE_BACKGROUND["noise_tilt_db_per_octave"], RANDOMISE_BACKGROUND["noise_ripple_db"]
+    k = cal.n_ripple_knots
+    assert k == round(np.log2(cal.noise_shape_hz[-1] / cal.noise_shape_hz[0])) + 1
+    assert frag["axes"]["sensor.noise_tilt_db_per_octave"] == {"low": -tilt, "high": tilt}
+    assert [frag["axes"][f"sensor.noise_ripple_db.{i}"]["high"] for i in range(k)] == [ripple] * k
+    assert frag["sensor"]["noise_ripple_db"] == [0.0] * k
+    assert frag["calibration"]["randomise_background"] == RANDOMISE_BACKGROUND
+    plain = calibrate(_resonant_recording(), n_resonances=1).to_fragment()
+    assert not any("noise_tilt" in a or "noise_ripple" in a for a in plain["axes"])
+    assert "noise_ripple_db" not in plain["sensor"] and "randomise_background" not in plain["calibration"]
+
+    raw = yaml.safe_load((ROOT / "configs" / "cwru_dr.yaml").read_text())
+    merged = apply_calibration(raw, write_fragment(cal, tmp_path / "dr.yaml"))
+    over = [f"sweep.{i}.samples=5" for i in range(4)]
+
+    def draws():
+        _, spec = parse_config(merged, source="merged", overrides=over)
+        return [(s.case.sensor.noise_tilt_db_per_octave, s.case.sensor.noise_ripple_db) for s in expand(spec)]
+
+    got = draws()
+    assert got == draws()  # seeded: the same corpus every time
+    tilts = [t for t, _ in got]
+    assert len(set(tilts)) == 20 and all(-tilt <= t <= tilt for t in tilts)
+    assert min(tilts) < -tilt / 2 and max(tilts) > tilt / 2  # the range is covered (lhs)
+    assert all(len(r) == k and all(-ripple <= v <= ripple for v in r) for _, r in got)
+
+
+def test_background_tilt_and_ripple_shape_the_noise_spectrum():
+    from frbd_data.physics.simulator import Sensor, _noise, noise_shape_perturbation_db
+
+    hz = tuple(np.linspace(31.25, 5968.75, 96))
+    db = tuple(np.random.default_rng(1).normal(0, 3, 96))
+    base = Sensor(noise_shape_hz=hz, noise_shape_db=db, noise_std_m_s2=0.7)
+    tilted = Sensor(noise_shape_hz=hz, noise_shape_db=db, noise_std_m_s2=0.7, noise_tilt_db_per_octave=1.5)
+    f = np.array([100.0, 1000.0, 2000.0, 4000.0])
+    assert noise_shape_perturbation_db(tilted, f) == pytest.approx([0.0, 0.0, 1.5, 3.0])
+    rip = Sensor(noise_shape_hz=hz, noise_shape_db=db, noise_ripple_db=(1.0, -2.0, 3.0))
+    mid = 31.25 * np.sqrt(5968.75 / 31.25)  # the middle knot, in log-frequency
+    assert noise_shape_perturbation_db(rip, [31.25, mid, 5968.75, 9000.0]) == pytest.approx([1, -2, 3, 3])
+    # the noise: same white draw, its spectrum changed by exactly the perturbation (then rescaled)
+    n = 12_000
+    x0 = _noise(np.random.default_rng(0), base, n, 12_000.0)
+    x1 = _noise(np.random.default_rng(0), tilted, n, 12_000.0)
+    assert np.sqrt(np.mean(x1**2)) == pytest.approx(0.7, rel=1e-9)
+    fr = np.fft.rfftfreq(n, 1 / 12_000.0)
+    ratio_db = 20 * np.log10(np.abs(np.fft.rfft(x1))[1:] / np.abs(np.fft.rfft(x0))[1:])
+    expect = noise_shape_perturbation_db(tilted, fr[1:])
+    assert np.ptp(ratio_db - expect) < 1e-6  # a constant: the RMS rescaling
+    # off: zero tilt and an all-zero ripple give the measured shape's noise bit for bit
+    zeros = Sensor(noise_shape_hz=hz, noise_shape_db=db, noise_std_m_s2=0.7, noise_ripple_db=(0.0,) * 9)
+    assert np.array_equal(_noise(np.random.default_rng(0), zeros, n, 12_000.0), x0)
+    with pytest.raises(FrbdError, match="give a noise shape"):
+        Sensor(noise_tilt_db_per_octave=1.0)
+    with pytest.raises(FrbdError, match="at least 2 knot"):
+        Sensor(noise_shape_hz=hz, noise_shape_db=db, noise_ripple_db=(1.0,))
+
+
+def test_configs_without_background_randomisation_keep_their_hash():
+    """The new sensor fields are left out of the config hash at their defaults: a corpus that does
+    not use them keeps its seeds and signals (hash of configs/cwru_dr.yaml as before the change)."""
+    from frbd_data.datasets.config import load_config
+
+    _, spec = load_config(ROOT / "configs" / "cwru_dr.yaml")
+    assert spec.config_sha256 == "7ea09f4ad03c31dd17fb614d5586fb97f62cac6f8dfbc9cc86926428cc603d7d"
+    assert "noise_ripple_db" not in spec.config["sensor"]

@@ -81,7 +81,8 @@ __all__ = ["calibrate"]
     "--randomise",
     is_flag=True,
     help="Domain randomisation: write the fitted resonances, damping ratios and weights as axes "
-    "around the fit (frequency x/1.25..x1.25, damping and weight x/2..x2).",
+    "around the fit (frequency x/1.25..x1.25, damping and weight x/2..x2) and the background "
+    "shape's tilt (+-1.5 dB/octave above 1 kHz) and ripple (+-3 dB per octave knot).",
 )
 @click.option("--plot", type=click.Path(path_type=Path, dir_okay=False), default=None, help="PNG of the fit.")
 @click.option("--overwrite", is_flag=True, help="Replace an existing --out / --plot file.")

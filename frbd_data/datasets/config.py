@@ -202,11 +202,19 @@ class SensorConfig(_Strict):
     gain: float = Field(_default(Sensor, "gain"), ge=0)
     noise_shape_hz: tuple[Annotated[float, Field(ge=0)], ...] = _default(Sensor, "noise_shape_hz")
     noise_shape_db: tuple[float, ...] = _default(Sensor, "noise_shape_db")
+    noise_tilt_db_per_octave: float = _default(Sensor, "noise_tilt_db_per_octave")
+    noise_tilt_from_hz: float = Field(_default(Sensor, "noise_tilt_from_hz"), gt=0)
+    noise_ripple_db: tuple[float, ...] = _default(Sensor, "noise_ripple_db")
 
 
 #: Fields added after corpora were built; left out of the config hash while at their default so
 #: that a config which does not use them keeps its hash, its signals' seeds and its output.
 _HASH_OMITTED_DEFAULTS = {
+    "sensor": {
+        "noise_tilt_db_per_octave": _default(Sensor, "noise_tilt_db_per_octave"),
+        "noise_tilt_from_hz": _default(Sensor, "noise_tilt_from_hz"),
+        "noise_ripple_db": list(_default(Sensor, "noise_ripple_db")),
+    },
     # the simulator v2 options (issue 13)
     "model": {
         k: _default(ModelOptions, k)

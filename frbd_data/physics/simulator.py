@@ -152,6 +152,12 @@ class Sensor:
     shaped when ``noise_shape_hz`` and ``noise_shape_db`` are given: the noise amplitude spectrum
     follows that curve (dB, linear interpolation in frequency, flat beyond its ends), e.g. the
     background spectrum of a healthy machine measured by :func:`frbd_data.calibration.calibrate`.
+    Domain randomisation of that shape (all off by default): ``noise_tilt_db_per_octave`` adds a
+    tilt of that many dB per octave above ``noise_tilt_from_hz`` (flat below it), and
+    ``noise_ripple_db`` a smooth perturbation, its values (dB) at knots evenly spaced in
+    log-frequency from the lowest non-zero to the highest ``noise_shape_hz``, linearly
+    interpolated in log-frequency; the noise is rescaled to ``noise_std_m_s2`` afterwards, so
+    only the shape changes.
     """
 
     angle_deg: float = 180.0
@@ -163,6 +169,9 @@ class Sensor:
     gain: float = 1.0
     noise_shape_hz: tuple = ()
     noise_shape_db: tuple = ()
+    noise_tilt_db_per_octave: float = 0.0
+    noise_tilt_from_hz: float = 1000.0
+    noise_ripple_db: tuple = ()
 
     def __post_init__(self):
         _finite("sensor angle_deg", self.angle_deg)
@@ -186,6 +195,19 @@ class Sensor:
                 raise FrbdError("sensor noise_shape_hz needs at least 2 frequencies")
             for v in self.noise_shape_db:
                 _finite("sensor noise_shape_db value", v, unit=" dB")
+        _finite("sensor noise_tilt_db_per_octave", self.noise_tilt_db_per_octave, unit=" dB/octave")
+        _finite("sensor noise_tilt_from_hz", self.noise_tilt_from_hz, lo=0.0, lo_open=True, unit=" Hz")
+        for v in self.noise_ripple_db:
+            _finite("sensor noise_ripple_db value", v, unit=" dB")
+        if len(self.noise_ripple_db) == 1:
+            raise FrbdError("sensor noise_ripple_db needs at least 2 knot values (or none)")
+        if (self.noise_tilt_db_per_octave or self.noise_ripple_db) and not self.noise_shape_hz:
+            raise FrbdError(
+                "sensor noise_tilt_db_per_octave and noise_ripple_db perturb the noise shape: "
+                "give a noise shape"
+            )
+        if self.noise_ripple_db and not any(f > 0 for f in self.noise_shape_hz[:-1]):
+            raise FrbdError("sensor noise_ripple_db needs two noise_shape_hz frequencies > 0 Hz")
 
 
 @dataclass(frozen=True)
@@ -496,6 +518,23 @@ def _transfer_sos(sensor: Sensor, f_int: float, compensate: bool = False):
     return sections
 
 
+def noise_shape_perturbation_db(sensor: Sensor, f_hz) -> np.ndarray:
+    """The randomised change of the noise shape at ``f_hz`` (dB): the tilt above
+    ``noise_tilt_from_hz`` plus the ripple interpolated between its log-spaced knots."""
+    f = np.asarray(f_hz, dtype=float)
+    out = np.zeros_like(f)
+    if sensor.noise_tilt_db_per_octave:
+        octaves = np.log2(np.maximum(f, sensor.noise_tilt_from_hz) / sensor.noise_tilt_from_hz)
+        out = out + sensor.noise_tilt_db_per_octave * octaves
+    if sensor.noise_ripple_db:
+        hz = np.asarray(sensor.noise_shape_hz, dtype=float)
+        lo, hi = float(hz[hz > 0][0]), float(hz[-1])
+        x = np.log2(np.clip(f, lo, hi) / lo)
+        knots = np.linspace(0.0, math.log2(hi / lo), len(sensor.noise_ripple_db))
+        out = out + np.interp(x, knots, np.asarray(sensor.noise_ripple_db, dtype=float))
+    return out
+
+
 def _noise(rng, sensor: Sensor, n: int, fs_hz: float) -> np.ndarray:
     """Background noise of RMS ``noise_std_m_s2``: white, or with the amplitude spectrum of the
     sensor's noise shape (white Gaussian noise filtered in the frequency domain, rescaled)."""
@@ -504,7 +543,10 @@ def _noise(rng, sensor: Sensor, n: int, fs_hz: float) -> np.ndarray:
         return white
     spec = np.fft.rfft(white)
     f = np.fft.rfftfreq(n, 1.0 / fs_hz)
-    amp = 10.0 ** (np.interp(f, sensor.noise_shape_hz, sensor.noise_shape_db) / 20.0)
+    amp_db = np.interp(f, sensor.noise_shape_hz, sensor.noise_shape_db)
+    if sensor.noise_tilt_db_per_octave or sensor.noise_ripple_db:
+        amp_db = amp_db + noise_shape_perturbation_db(sensor, f)
+    amp = 10.0 ** (amp_db / 20.0)
     amp[0] = 0.0  # no DC offset
     shaped = np.fft.irfft(spec * amp, n)
     rms = float(np.sqrt(np.mean(shaped**2)))
