@@ -113,6 +113,21 @@ def _quasi_static_split(f, fc, s_i):
 
 
 @njit(cache=True, error_model="numpy")
+def _outer_raceway(c, s, qc, vp, i_outer, n_outer):
+    """Radial displacement (m) and velocity (m/s) of the outer raceway at the angle (c, s) = (cos,
+    sin): the housing's rigid motion plus the outer ring's modes."""
+    uo = qc[0] * c + qc[1] * s
+    vo = vp[0] * c + vp[1] * s
+    cn, sn = c, s
+    for n in range(2, n_outer + 1):
+        cn, sn = cn * c - sn * s, sn * c + cn * s
+        io = i_outer + 2 * (n - 2)
+        uo += qc[io] * cn + qc[io + 1] * sn
+        vo += vp[io] * cn + vp[io + 1] * sn
+    return uo, vo
+
+
+@njit(cache=True, error_model="numpy")
 def _ball_start(q_el, fc, s_i, k_o, uo, drop_o, vo, vi):
     """Position (m) and velocity (m/s) of a ball at the state the quasi-static split leaves it in:
     on the outer race at the outer contact's deflection (Q_o / K_o)^(2/3), moving with the outer
@@ -233,6 +248,11 @@ def integrate_v2(
     inv_mb = 1.0 / m_ball if bm else 0.0
     s_i = k_in ** (2.0 / 3.0) / (k_in ** (2.0 / 3.0) + k_out ** (2.0 / 3.0)) if bm else 0.0
     fc = 0.0
+    clear = np.zeros(nb, np.bool_)  # the ball was clear of the inner race at the last evaluation
+    fcm_c = np.zeros(max(n_outer, 1) + 1)  # sums of cos(n psi), sin(n psi) over those balls
+    fcm_s = np.zeros(max(n_outer, 1) + 1)
+    unl_c = 0.0
+    unl_s = 0.0
     n_max = max(n_outer, n_inner, 1)
     cn = np.zeros(n_max + 1)
     sn = np.zeros(n_max + 1)
@@ -416,6 +436,11 @@ def integrate_v2(
         q_sum = 0.0
         k_dyn = 0.0
         if bm:
+            unl_c = 0.0
+            unl_s = 0.0
+            for n in range(2, n_outer + 1):
+                fcm_c[n] = 0.0
+                fcm_s[n] = 0.0
             w_cg = w_c if cage_dyn != 0 else cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
             fc = m_ball * pitch_m * w_cg * w_cg * (t / unb_ramp_s if t < unb_ramp_s else 1.0)
         for j in range(nb):
@@ -446,28 +471,17 @@ def integrate_v2(
                     continue
                 if not dyn[j]:
                     # clear of the inner race: the ball rides on the outer one with the centrifugal
-                    # force alone (its quasi-static state, should it enter a window next)
-                    uo = qc[0] * cj + qc[1] * sj
-                    vo = vp[0] * cj + vp[1] * sj
-                    gen[0] += fc * cj
-                    gen[1] += fc * sj
+                    # force alone (summed over these balls, applied after the loop)
+                    unl_c += cj
+                    unl_s += sj
                     cn[1] = cj
                     sn[1] = sj
                     for n in range(2, n_outer + 1):
                         cn[n] = cn[n - 1] * cj - sn[n - 1] * sj
                         sn[n] = sn[n - 1] * cj + cn[n - 1] * sj
-                        io = i_outer + 2 * (n - 2)
-                        uo += qc[io] * cn[n] + qc[io + 1] * sn[n]
-                        vo += vp[io] * cn[n] + vp[io + 1] * sn[n]
-                        gen[io] += fc * cn[n]
-                        gen[io + 1] += fc * sn[n]
-                    it, wt = table_index(n_tab, -sj)
-                    st_qel[j] = 0.0
-                    st_uo[j] = uo
-                    st_vo[j] = vo
-                    st_vi[j] = vo
-                    st_dropo[j] = 0.0  # a window opens 2.5 coarse steps before a defect
-                    st_ko[j] = k_out * (kappa_tab[it] + (kappa_tab[it + 1] - kappa_tab[it]) * wt)
+                        fcm_c[n] += cn[n]
+                        fcm_s[n] += sn[n]
+                    clear[j] = True
                     continue
             du = dvx * cj + dvy * sj
             uom = 0.0
@@ -536,6 +550,7 @@ def integrate_v2(
                 ratio = r / a
             delta = a - a0_m
             if bm:
+                clear[j] = False
                 # ---- a ball with mass between its two contacts (axial_m is 0) ----
                 uo = qc[0] * cj + qc[1] * sj + uom
                 vo = vp[0] * cj + vp[1] * sj + vom
@@ -605,6 +620,13 @@ def integrate_v2(
                 ii = i_inner + 2 * (n - 2)
                 gen[ii] -= fr * cn[n]
                 gen[ii + 1] -= fr * sn[n]
+        if bm:
+            gen[0] += fc * unl_c
+            gen[1] += fc * unl_s
+            for n in range(2, n_outer + 1):
+                io = i_outer + 2 * (n - 2)
+                gen[io] += fc * fcm_c[n]
+                gen[io + 1] += fc * fcm_s[n]
         # ---- the cage: traction of the loaded balls against the drag (implicit in omega) ----
         if cage_dyn != 0 and (step > 0 or sub > 0):
             w_kin = cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
@@ -702,7 +724,14 @@ def integrate_v2(
                             cd = cd * math.cos(dp) - sd * math.sin(dp)
                         if abs(cd) > def_refcos[d]:
                             inwin = True
-                if inwin and not dyn[j]:
+                if inwin and not dyn[j] and clear[j]:
+                    # a window opens 2.5 coarse steps before a defect: no drop yet, no inner load
+                    uo, vo = _outer_raceway(cos_b[j], sin_b[j], qc, vp, i_outer, n_outer)
+                    it, wt = table_index(n_tab, -sin_b[j])
+                    ko = k_out * (kappa_tab[it] + (kappa_tab[it + 1] - kappa_tab[it]) * wt)
+                    zb[j], vzb[j] = _ball_start(0.0, fc, s_i, ko, uo, 0.0, vo, vo)
+                    fb[j] = 0.0
+                elif inwin and not dyn[j]:
                     zb[j], vzb[j] = _ball_start(
                         st_qel[j], fc, s_i, st_ko[j], st_uo[j], st_dropo[j], st_vo[j], st_vi[j]
                     )
