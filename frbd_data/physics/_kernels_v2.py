@@ -33,6 +33,14 @@ loads, with the slide-to-roll ratio s = 1 - omega_cage / (cage_ratio omega) and 
 mu(s) = trac_mu (1 - exp(-|s| / trac_sc)) sign(s), against the drag torque ``drag_nm``; the cage
 speed is advanced implicitly (linearised traction), so it is stable at any step. The per-ball
 random slip of the default model is kept on top (pocket play).
+
+Balls with mass (``ball_dyn`` 1; ``m_ball`` kg, ``k_in``/``k_out`` the Hertz constants of the two
+contacts, N/m^1.5). A ball in a refinement window is a body with a radial position and velocity
+between two Kelvin-Voigt Hertz contacts (``_ball_contacts``; their damping acts on it implicitly)
+and the centrifugal force m_ball r_pitch omega_cage^2; it starts where the quasi-static split
+leaves it (``_ball_start``). Elsewhere it follows its contacts: the series law of the default
+model, the centrifugal force split between the contacts (``_quasi_static_split``), a ball clear of
+the inner race riding on the outer one. ``ball_load_n`` is then the inner contact's load.
 """
 
 from __future__ import annotations
