@@ -319,3 +319,87 @@ def test_deep_coral_aligns_the_target_features(windows):
     assert distance(coral) < distance(plain)
     assert "deep CORAL" in coral.explain()
     assert type(coral).from_state(coral.get_state()).coral_ == coral.coral_
+
+
+def test_shaft_modulated_copies_follow_their_originals():
+    """shaft_modulated: the originals first, then each copy = window x (1 + shaft-order
+    modulation); the modulated white noise gets an envelope line at 1x that the original lacks."""
+    from classify.models.neural import order_envelope_spectra, shaft_modulated
+
+    rng = np.random.default_rng(0)
+    X = rng.standard_normal((4, 12_000))
+    meta = __import__("pandas").DataFrame({"fs": [12_000.0] * 4, "speed_rpm": [1797.0] * 4})
+    out = shaft_modulated(X, meta, 2, np.random.default_rng(1))
+    assert out.shape == (12, 12_000)
+    np.testing.assert_array_equal(out[:4], X)
+    mod = out[4:8] / X  # the modulation: 1 + sum of four shaft harmonics of depth <= 0.5, 0.25
+    assert np.all(np.abs(mod - 1) <= 0.5 + 3 * 0.25 + 1e-9) and abs(float(mod.mean()) - 1) < 0.05
+    fs, rpm = np.full(12, 12_000.0), np.full(12, 1797.0)
+    S = order_envelope_spectra(out, fs, rpm, floor_orders=1.0)
+    one_x = 32 - 1  # order 1 on the default axis (384 points of 1/32 order)
+    assert S[:4, one_x].max() < 1.5 and np.median(S[4:, one_x]) > 2.5
+    np.testing.assert_array_equal(shaft_modulated(X, meta, 2, np.random.default_rng(1)), out)
+
+
+def test_local_floor_gives_line_height_above_floor(windows):
+    """floor_orders: each spectrum divided by its running median, so its typical value is
+    log1p(1) whatever the floor's level; the default (global median) is unchanged."""
+    from classify.models.neural import order_envelope_spectra
+
+    m = windows.meta
+    fs, rpm = m["fs"].to_numpy(float), m["speed_rpm"].to_numpy(float)
+    S = order_envelope_spectra(windows.X, fs, rpm, floor_orders=1.0)
+    assert np.allclose(np.median(S, axis=1), np.log1p(1.0), atol=0.1)
+    S10 = order_envelope_spectra(10.0 * windows.X, fs, rpm, floor_orders=1.0)
+    np.testing.assert_allclose(S10, S, rtol=1e-4, atol=1e-5)
+    base = order_envelope_spectra(windows.X, fs, rpm)
+    assert np.allclose(np.median(base, axis=1), np.log1p(1.0), atol=1e-4)
+
+
+def test_envelope_options_global_standardisation_and_copies(windows):
+    """standardise='global' keeps one mean/std for every bin; modulation_copies multiplies the
+    training windows (copies on the side of their original); both saved and described."""
+    from classify.models import neural as tm
+
+    small = _subset(windows, np.arange(0, len(windows), 3))
+    fast = {**FAST, "max_epochs": 1}
+    m = tm.CnnEnvelopeModel(**fast, standardise="global", floor_orders=1.0, modulation_copies=2)
+    m.fit(small)
+    plain = tm.CnnEnvelopeModel(**fast).fit(small)
+    assert np.unique(m.mean_).size == 1 and np.unique(m.std_).size == 1
+    assert m.n_train_ == 3 * plain.n_train_ and m.n_val_ == 3 * plain.n_val_
+    assert m.n_val_groups_ == plain.n_val_groups_
+    text = m.explain()
+    assert "running median over 1 orders" in text and "2 shaft-modulated copies" in text
+    back = type(m).from_state(m.get_state())
+    np.testing.assert_array_equal(back.predict_proba(small), m.predict_proba(small))
+    raw = tm.CnnRawModel(**fast, modulation_copies=1).fit(small)
+    assert raw.n_train_ == 2 * plain.n_train_
+    for bad, match in (
+        ({"standardise": "bins"}, "standardise"),
+        ({"floor_orders": 0}, "floor_orders"),
+        ({"modulation_copies": -1}, "modulation_copies"),
+    ):
+        with pytest.raises(FrbdError, match=match):
+            tm.CnnEnvelopeModel(**fast, **bad).fit(small)
+
+
+def test_deep_coral_never_reads_the_target_labels(windows):
+    """The CORAL path with target windows whose labels are garbage (or absent) trains the very
+    same network: the target's labels are never read."""
+    from classify.models import neural as tm
+
+    windows = _subset(windows, np.arange(0, len(windows), 3))
+    rng = np.random.default_rng(2)
+    X = windows.X + 0.5 * windows.X.std() * rng.standard_normal(windows.X.shape)
+    garbage = windows.meta.copy()
+    garbage["fault_type"] = rng.permutation(["x", "normal", "inner", "y"] * (len(garbage) // 4 + 1))[
+        : len(garbage)
+    ]
+    no_labels = windows.meta.drop(columns=["fault_type"])
+    kw = {**FAST, "max_epochs": 2, "coral_weight": 5.0, "standardise": "global", "floor_orders": 1.0}
+    a = tm.CnnEnvelopeModel(**kw).fit(windows, target=Windows(X=X, meta=garbage))
+    b = tm.CnnEnvelopeModel(**kw).fit(windows, target=Windows(X=X, meta=no_labels))
+    plain = tm.CnnEnvelopeModel(**{**kw, "coral_weight": 0.0}).fit(windows)
+    np.testing.assert_array_equal(a.predict_proba(windows), b.predict_proba(windows))
+    assert not np.array_equal(a.predict_proba(windows), plain.predict_proba(windows))

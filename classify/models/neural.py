@@ -110,6 +110,41 @@ def _standardise_windows(X: np.ndarray) -> np.ndarray:
     return out.astype(np.float32)[:, None, :]
 
 
+#: Shaft-modulation augmentation: the highest shaft harmonic and the largest modulation depth of
+#: the first harmonic and of the others (``shaft_modulated``).
+SHAFT_MODULATION = {"harmonics": 4, "depth_1x": 0.5, "depth_other": 0.25}
+
+
+def shaft_modulated(X: np.ndarray, meta: Any, n_copies: int, rng: np.random.Generator) -> np.ndarray:
+    """The windows followed by ``n_copies`` shaft-modulated copies of each (augmentation).
+
+    A real machine's unbalance, misalignment and run-out vary the load on the bearing once per
+    revolution and at its harmonics, for every fault class and for a healthy bearing: the
+    vibration is amplitude-modulated at the shaft orders 1-4 (:data:`SHAFT_MODULATION`). Copy
+    ``c`` of window ``i`` (row ``c * n + i``) is the window times
+    ``1 + sum_k m_k cos(2 pi k f_r t + phi_k)``, ``f_r = speed_rpm / 60``, with depths ``m_1``
+    uniform in 0-0.5 and ``m_2..m_4`` in 0-0.25 and uniform phases, drawn per copy. The simulated
+    corpus has no such modulation (a stationary outer-race defect's impacts have the same height
+    every revolution), so without it a network learns "lines at the shaft orders" as the
+    signature of an inner-race fault only.
+    """
+    X = np.asarray(X, dtype=np.float64)
+    n, w = X.shape
+    fs = meta["fs"].to_numpy(dtype=float)[:, None]
+    fr = meta["speed_rpm"].to_numpy(dtype=float)[:, None] / 60.0
+    t = np.arange(w, dtype=np.float64)[None, :] / fs
+    out = [X]
+    for _ in range(int(n_copies)):
+        mod = np.ones_like(X)
+        for k in range(1, SHAFT_MODULATION["harmonics"] + 1):
+            top = SHAFT_MODULATION["depth_1x"] if k == 1 else SHAFT_MODULATION["depth_other"]
+            depth = rng.uniform(0.0, top, size=(n, 1))
+            phase = rng.uniform(0.0, 2.0 * np.pi, size=(n, 1))
+            mod += depth * np.cos(2.0 * np.pi * k * fr * t + phase)
+        out.append(X * mod)
+    return np.concatenate(out)
+
+
 def order_envelope_spectra(
     X: np.ndarray,
     fs_hz: np.ndarray,
@@ -119,6 +154,7 @@ def order_envelope_spectra(
     n_orders: int = 384,
     highpass_fraction: float = 0.1,
     pad_factor: int = 4,
+    floor_orders: float | None = None,
 ) -> np.ndarray:
     """Squared envelope spectra of windows on a shaft-order axis, log-compressed.
 
@@ -127,7 +163,9 @@ def order_envelope_spectra(
     envelope (mean removed, zero-padded to ``pad_factor`` times the window) evaluated by linear
     interpolation at ``n_orders`` orders from ``max_order / n_orders`` to ``max_order`` times
     the shaft frequency ``speed_rpm / 60``. The spectrum is divided by its median over the order
-    axis and compressed with ``log1p``.
+    axis (or, with ``floor_orders``, by its running median over that many orders: the local
+    floor, so that a value is the height of a line above the floor around it, whatever the
+    floor's shape) and compressed with ``log1p``.
 
     Parameters
     ----------
@@ -142,6 +180,8 @@ def order_envelope_spectra(
         High-pass edge as a fraction of the Nyquist frequency (0 <= f < 1).
     pad_factor : int
         Zero-padding of the squared envelope before its FFT (finer interpolation).
+    floor_orders : float, optional
+        Width in orders of the running median that is the floor (default: the global median).
 
     Returns
     -------
@@ -177,8 +217,14 @@ def order_envelope_spectra(
         vals = left + frac * (right - left)
         vals[bins > n_bins - 1] = 0.0  # above the Nyquist frequency
         out[lo : lo + a.shape[0]] = vals
-    med = np.median(out, axis=1, keepdims=True)
-    out = np.log1p(out / np.maximum(med, 1e-300))
+    if floor_orders is None:
+        floor = np.median(out, axis=1, keepdims=True)
+    else:
+        from scipy.ndimage import median_filter
+
+        width = max(3, int(round(floor_orders * n_orders / max_order)) | 1)  # odd number of points
+        floor = median_filter(out, size=(1, width), mode="nearest")
+    out = np.log1p(out / np.maximum(floor, 1e-300))
     return out.astype(np.float32)
 
 
@@ -273,6 +319,7 @@ class _TorchWindowModel:
         "n_threads",
         "augment",
         "coral_weight",
+        "modulation_copies",
     )
 
     def __init__(
@@ -289,10 +336,12 @@ class _TorchWindowModel:
         n_threads: int = 2,
         augment: bool = False,
         coral_weight: float = 0.0,
+        modulation_copies: int = 0,
     ) -> None:
         self.seed = seed
         self.augment = augment
         self.coral_weight = coral_weight
+        self.modulation_copies = modulation_copies
         self.max_epochs = max_epochs
         self.batch_size = batch_size
         self.lr = lr
@@ -349,6 +398,12 @@ class _TorchWindowModel:
         need(
             isinstance(self.n_threads, (int, np.integer)) and self.n_threads >= 1,
             f"n_threads must be an int >= 1, got {self.n_threads!r}",
+        )
+        need(
+            isinstance(self.modulation_copies, (int, np.integer))
+            and not isinstance(self.modulation_copies, bool)
+            and self.modulation_copies >= 0,
+            f"modulation_copies must be an int >= 0, got {self.modulation_copies!r}",
         )
 
     def _features(self, X: np.ndarray, meta: Any) -> np.ndarray:
@@ -422,6 +477,15 @@ class _TorchWindowModel:
         groups = meta["bearing_id"].to_numpy() if "bearing_id" in meta.columns else np.arange(X.shape[0])
         rng = np.random.default_rng(self.seed)
         tr, va = grouped_validation_split(yv, groups, float(self.val_fraction), rng)
+        n_copies = int(self.modulation_copies)
+        if n_copies:
+            X, meta = _check_windows(self.name, windows, ("fs", "speed_rpm"))
+            X = shaft_modulated(X, meta, n_copies, np.random.default_rng([int(self.seed), 1]))
+            n0 = yv.size  # copy c of window i is row c * n0 + i, on the side of its original
+            y_idx = np.tile(y_idx, n_copies + 1)
+            tr = (tr[None, :] + n0 * np.arange(n_copies + 1)[:, None]).ravel()
+            va = (va[None, :] + n0 * np.arange(n_copies + 1)[:, None]).ravel()
+            meta = meta.iloc[np.tile(np.arange(n0), n_copies + 1)].reset_index(drop=True)
         F = self._features(X, meta)
         self._fit_stats(F[tr])
         Z = self._apply_stats(F)
@@ -443,7 +507,7 @@ class _TorchWindowModel:
         )
         self.net_ = net
         self.n_train_, self.n_val_ = int(tr.size), int(va.size)
-        self.n_val_groups_ = int(np.unique(groups[va].astype(str)).size)
+        self.n_val_groups_ = int(np.unique(groups[va % groups.size].astype(str)).size)
         self.train_s_ = time.perf_counter() - t0
         self._set_training_summary()
         return self
@@ -892,6 +956,8 @@ class CnnEnvelopeModel(_TorchWindowModel):
         "max_order",
         "n_orders",
         "highpass_fraction",
+        "floor_orders",
+        "standardise",
     )
 
     def __init__(
@@ -911,10 +977,14 @@ class CnnEnvelopeModel(_TorchWindowModel):
         highpass_fraction: float = 0.1,
         augment: bool = False,
         coral_weight: float = 0.0,
+        modulation_copies: int = 0,
+        floor_orders: float | None = None,
+        standardise: str = "per_bin",
     ) -> None:
         super().__init__(
             augment=augment,
             coral_weight=coral_weight,
+            modulation_copies=modulation_copies,
             seed=seed,
             max_epochs=max_epochs,
             batch_size=batch_size,
@@ -928,6 +998,8 @@ class CnnEnvelopeModel(_TorchWindowModel):
         self.max_order = max_order
         self.n_orders = n_orders
         self.highpass_fraction = highpass_fraction
+        self.floor_orders = floor_orders
+        self.standardise = standardise
 
     def _check_params(self) -> None:
         super()._check_params()
@@ -940,6 +1012,15 @@ class CnnEnvelopeModel(_TorchWindowModel):
         hp = self.highpass_fraction
         if not (isinstance(hp, (int, float)) and 0 <= hp < 1):
             raise FrbdError(f"{self.name}: highpass_fraction must be in [0, 1), got {hp!r}")
+        fo = self.floor_orders
+        if fo is not None and not (
+            isinstance(fo, (int, float)) and not isinstance(fo, bool) and math.isfinite(fo) and fo > 0
+        ):
+            raise FrbdError(f"{self.name}: floor_orders must be null or > 0 orders, got {fo!r}")
+        if self.standardise not in ("per_bin", "global"):
+            raise FrbdError(
+                f"{self.name}: standardise must be 'per_bin' or 'global', got {self.standardise!r}"
+            )
 
     def _check_window_length(self, n: int) -> None:
         if n < 256:
@@ -961,6 +1042,7 @@ class CnnEnvelopeModel(_TorchWindowModel):
             max_order=float(self.max_order),
             n_orders=int(self.n_orders),
             highpass_fraction=float(self.highpass_fraction),
+            floor_orders=None if self.floor_orders is None else float(self.floor_orders),
         )
 
     def _features(self, X: np.ndarray, meta: Any) -> np.ndarray:
@@ -968,6 +1050,10 @@ class CnnEnvelopeModel(_TorchWindowModel):
 
     def _fit_stats(self, F: np.ndarray) -> None:
         S = F[:, 0, :].astype(np.float64)
+        if self.standardise == "global":  # one mean and std for every bin: keeps line heights
+            self.mean_ = np.full(S.shape[1], S.mean(), dtype=np.float32)
+            self.std_ = np.full(S.shape[1], max(float(S.std()), 1e-6), dtype=np.float32)
+            return
         self.mean_ = S.mean(axis=0).astype(np.float32)
         self.std_ = np.maximum(S.std(axis=0), 1e-6).astype(np.float32)
 
@@ -987,6 +1073,8 @@ class CnnEnvelopeModel(_TorchWindowModel):
             "n_orders": int(self.n_orders),
             "highpass_fraction": float(self.highpass_fraction),
             "pad_factor": 4,
+            "floor_orders": None if self.floor_orders is None else float(self.floor_orders),
+            "standardise": str(self.standardise),
             "mean": self.mean_.tolist(),
             "std": self.std_.tolist(),
         }
@@ -996,8 +1084,19 @@ class CnnEnvelopeModel(_TorchWindowModel):
         self.std_ = np.asarray(state["std"], dtype=np.float32)
 
     def _describe_preprocessing(self) -> str:
+        floor = (
+            "its median"
+            if self.floor_orders is None
+            else f"its running median over {self.floor_orders:g} orders (the local floor)"
+        )
+        stats = "per order bin" if self.standardise == "per_bin" else "globally (one mean/std)"
+        mod = (
+            f"; {self.modulation_copies} shaft-modulated copies of each training window"
+            if self.modulation_copies
+            else ""
+        )
         return (
             f"high-pass above {self.highpass_fraction:g} x Nyquist, squared envelope spectrum resampled "
             f"onto {self.n_orders} points of 0-{self.max_order:g} shaft orders (each window's speed_rpm), "
-            "divided by its median, log1p, standardised per order bin with training mean/std"
+            f"divided by {floor}, log1p, standardised {stats} with training mean/std{mod}"
         )
