@@ -29,6 +29,7 @@ classifiers:                       # name: parameters (classify.models defaults 
   logistic: {}
   forest: {n_estimators: 200}
   svm: {}
+  hybrid: {n_estimators: 200}      # the forest + the rules' confirmed combs as a prior (docs/benchmark.md)
   cnn_raw: {max_epochs: 12, patience: 3, augment: true}
   cnn_envelope: {max_epochs: 12, patience: 3, augment: true}
 # Two targets, neither tuned on the other: the drive end (6205-2RS, 60 fault records) and the fan
@@ -56,7 +57,7 @@ targets:
       set: {bearing: 6203-2RS}
       uncalibrated: []
 da:                                # sim_to_real_da: the models adapted to the target's unlabelled windows
-  classifiers: [tree, logistic, forest, svm, cnn_raw, cnn_envelope]
+  classifiers: [tree, logistic, forest, svm, hybrid, cnn_raw, cnn_envelope]
 ablation:                          # the primary target's corpus in each variant, 40 signals per class
   set: {sweep.0.samples: 40, sweep.1.samples: 40, sweep.2.samples: 40, sweep.3.samples: 40}
   variants: [rigid_dry, rigid_grease, flexible_dry, flexible_grease]
@@ -64,8 +65,8 @@ ablation:                          # the primary target's corpus in each variant
 splits:                            # real -> real on the primary target, every seed
   fault_size: {sizes_mm: null}     # leave one size out; null: every size (0.1778, 0.3556, 0.5334, 0.7112)
   # the CNNs only on the fault-size split (the issue's neural target), to keep the 30-minute budget
-  load: {train_loads_hp: [0, 1], test_loads_hp: [2, 3], classifiers: [rules, tree, logistic, forest, svm]}
-  recording: {folds: 4, classifiers: [rules, tree, logistic, forest, svm]}   # grouped k-fold over bearing_id
+  load: {train_loads_hp: [0, 1], test_loads_hp: [2, 3], classifiers: [rules, tree, logistic, forest, svm, hybrid]}
+  recording: {folds: 4, classifiers: [rules, tree, logistic, forest, svm, hybrid]}   # grouped k-fold over bearing_id
 noise:
   snr_db: [10, 5, 0, -5]
   seed: 0
@@ -80,6 +81,7 @@ quick:                             # --quick: what changes (must finish in < 60 
   set: {replicates: 1, sweep.0.samples: 6, sweep.1.samples: 6, sweep.2.samples: 6, sweep.3.samples: 6}
   classifiers:
     forest: {n_estimators: 30}
+    hybrid: {n_estimators: 30}
     cnn_raw: {max_epochs: 1}
     cnn_envelope: {max_epochs: 1}
   recording_folds: 3

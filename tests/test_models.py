@@ -77,7 +77,16 @@ def fitted(windows):
 
 
 def test_names_and_unknown_names():
-    assert CLASSIFIER_NAMES == ("rules", "tree", "logistic", "forest", "svm", "cnn_raw", "cnn_envelope")
+    assert CLASSIFIER_NAMES == (
+        "rules",
+        "tree",
+        "logistic",
+        "forest",
+        "svm",
+        "hybrid",
+        "cnn_raw",
+        "cnn_envelope",
+    )
     with pytest.raises(UnknownNameError, match="Did you mean 'tree'"):
         make_model("trees")
     with pytest.raises(UnknownNameError, match="max_depth"):
@@ -357,3 +366,69 @@ def test_feature_standardisation_on_the_target(name, fitted, windows, tmp_path):
     back = load_model(save_model(a, tmp_path / f"{name}.skops"))
     assert back.needs_target_windows
     np.testing.assert_allclose(np.asarray(back.target_stats_), np.asarray(a.target_stats_))
+
+
+# ---- the hybrid: forest + the rules' verdict ---------------------------------------------------
+def test_hybrid_reads_the_rules_window_decision_from_the_features(windows, fitted):
+    """rules_window_verdicts on the physics features is the rules' own window decision."""
+    from classify.models.classifiers import rules_window_verdicts
+
+    F, names = physics_features(windows)
+    v = rules_window_verdicts(F, names)
+    as_label = np.where(v == "impulsive", "rolling_element", v)
+    np.testing.assert_array_equal(as_label, fitted["rules"].predict(windows))
+    with pytest.raises(FrbdError, match="envelope features"):
+        rules_window_verdicts(F[:, :9], names[:9])
+
+
+def test_hybrid_prior_is_the_forest_times_the_rules_likelihood(windows, fitted):
+    """The forest of the hybrid is the forest (same seed, same features); its probabilities are the
+    forest's times the likelihood of its recording's rules verdict, renormalised: ``prior`` (the
+    default) 0.01 for the classes other than a confirmed family's, 1 otherwise; ``learned_prior``
+    the training counts (+1)."""
+    from classify.models.classifiers import (
+        CONFIRMED_FALSE_ALARM,
+        RULE_VERDICTS,
+        _recording_groups,
+        rules_recording_verdict,
+    )
+
+    h, f = fitted["hybrid"], fitted["forest"]
+    counts = np.asarray(h.verdict_counts_, dtype=float)
+    assert counts.sum() == len(windows)
+    groups = _recording_groups(windows.meta)
+    assert len(groups) == 24 and all(len(idx) == 2 for _, idx in groups)  # 24 signals of 2 windows
+    p = f.predict_proba(windows)
+    verdicts = np.empty(len(windows), dtype=object)
+    for (fs, rpm, model, _), idx in groups:
+        verdicts[idx] = rules_recording_verdict(windows.X[idx], fs, rpm, model)
+    assert {"inner", "outer", "normal"} <= set(verdicts)
+
+    def fused(table):
+        want = p * np.asarray(table)[:, [RULE_VERDICTS.index(v) for v in verdicts]].T
+        return want / want.sum(axis=1, keepdims=True)
+
+    conf = np.asarray(h.confirmed_likelihood())
+    assert conf[list(h.classes_).index("inner"), RULE_VERDICTS.index("outer")] == CONFIRMED_FALSE_ALARM
+    assert conf[:, RULE_VERDICTS.index("normal")].tolist() == [1.0] * 4
+    np.testing.assert_allclose(h.predict_proba(windows), fused(conf), rtol=1e-12)
+    assert "0.01" in h.explain() and "trees" in h.explain()
+    learned = make_model("hybrid", combine="learned_prior").fit(windows)
+    lik = np.asarray(learned.likelihood_)
+    np.testing.assert_allclose(lik, (counts + 1) / (counts.sum(1, keepdims=True) + len(RULE_VERDICTS)))
+    np.testing.assert_allclose(learned.predict_proba(windows), fused(lik), rtol=1e-12)
+    assert "P(rules verdict | class)" in learned.explain()
+    # one window at a time: its own verdict from its features
+    w1 = make_model("hybrid", evidence="window").fit(windows)
+    assert w1.predict_proba(windows).shape == p.shape
+
+
+def test_hybrid_features_and_bad_settings(windows, tmp_path):
+    m = make_model("hybrid", combine="features", n_estimators=20).fit(windows)
+    assert len(m.feature_names_) == 46 + 5 and m.feature_names_[-1] == "rules_impulsive"
+    assert "one-hot" in m.explain()
+    assert load_model(save_model(m, tmp_path / "h.skops")).feature_names_ == m.feature_names_
+    with pytest.raises(FrbdError, match="combine must be"):
+        make_model("hybrid", combine="vote")
+    with pytest.raises(FrbdError, match="evidence must be"):
+        make_model("hybrid", evidence="file")

@@ -31,9 +31,9 @@ from frbd_data.errors import FrbdError, check_output_path
 @click.option("--overwrite", is_flag=True, help="Replace an existing model file.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 def train(name, dataset, out, window_s, params, overwrite, as_json):
-    """Train classifier NAME (tree, logistic, forest, svm, cnn_raw, cnn_envelope; rules learns
-    nothing) on the labelled signals of DATASET, a folder written by ``frbd sweep``, and write
-    it to --out: a skops file (.skops) for the scikit-learn models, a safetensors file
+    """Train classifier NAME (tree, logistic, forest, svm, hybrid, cnn_raw, cnn_envelope; rules
+    learns nothing) on the labelled signals of DATASET, a folder written by ``frbd sweep``, and
+    write it to --out: a skops file (.skops) for the scikit-learn models, a safetensors file
     (.safetensors) for the CNNs, with the metadata as JSON; both load without running code.
 
     Prints the training size, time, per-class counts, training accuracy and what the model

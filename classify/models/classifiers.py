@@ -51,6 +51,7 @@ __all__ = [
     "FEATURE_MODELS",
     "MODEL_FORMAT",
     "ForestModel",
+    "HybridModel",
     "LogisticModel",
     "RulesModel",
     "SvmModel",
@@ -65,7 +66,16 @@ __all__ = [
 ]
 
 #: Every classifier name, in results and on the command line.
-CLASSIFIER_NAMES: tuple[str, ...] = ("rules", "tree", "logistic", "forest", "svm", "cnn_raw", "cnn_envelope")
+CLASSIFIER_NAMES: tuple[str, ...] = (
+    "rules",
+    "tree",
+    "logistic",
+    "forest",
+    "svm",
+    "hybrid",
+    "cnn_raw",
+    "cnn_envelope",
+)
 #: Format version of the model files written by :func:`save_model`.
 MODEL_FORMAT = 2
 _TORCH_CLASSES = {"cnn_raw": "CnnRawModel", "cnn_envelope": "CnnEnvelopeModel"}
@@ -270,12 +280,20 @@ class _FeatureModel(WindowModel):
                 out[k] = tuple(v) if k == "features" else v
         return out
 
+    def _design(self, windows: Windows) -> tuple[np.ndarray, list[str]]:
+        """The feature matrix and names the estimator is fitted on (the physics features)."""
+        return physics_features(windows, **self._feature_params())
+
     def features(self, windows: Windows) -> np.ndarray:
         """The feature matrix the model sees, shape (n_windows, n_features); for a model adapted to
         a target (:meth:`adapted`), moved from the target's statistics to the training set's."""
-        F, names = physics_features(windows, **self._feature_params())
+        F, names = self._design(windows)
         if hasattr(self, "feature_names_") and names != self.feature_names_:
             raise FrbdError(f"the {self.name} model was trained on other features than these windows give")
+        return self._moved(F)
+
+    def _moved(self, F: np.ndarray) -> np.ndarray:
+        """Features of target windows moved to the training set's statistics (:meth:`adapted`)."""
         if getattr(self, "target_stats_", None) is not None:
             mu_s, sd_s = (np.asarray(v, dtype=float) for v in self.source_stats_)
             mu_t, sd_t = (np.asarray(v, dtype=float) for v in self.target_stats_)
@@ -299,7 +317,7 @@ class _FeatureModel(WindowModel):
 
         self._check_fitted()
         w = _check_windows(windows)
-        F, names = physics_features(w, **self._feature_params())
+        F, names = self._design(w)
         if names != self.feature_names_:
             raise FrbdError(f"the {self.name} model was trained on other features than these windows give")
         m = copy.deepcopy(self)
@@ -325,7 +343,7 @@ class _FeatureModel(WindowModel):
         lab = _labels(w, y)
         if len(set(lab)) < 2:
             raise FrbdError(f"training needs at least 2 classes, got only {sorted(set(lab))}")
-        F, names = physics_features(w, **self._feature_params())
+        F, names = self._design(w)
         est = self._estimator()
         try:
             est.fit(F, lab)
@@ -336,9 +354,13 @@ class _FeatureModel(WindowModel):
         self.source_stats_ = (F.mean(axis=0).tolist(), np.maximum(F.std(axis=0), 1e-9).tolist())
         self.target_stats_ = None
         self.classes_ = np.asarray(est.classes_, dtype=object)
+        self._after_fit(F, names, lab)
         self._record_training(lab, t0)
         self.training_["train_accuracy"] = float(np.mean(est.predict(F) == lab))
         return self
+
+    def _after_fit(self, F: np.ndarray, names: list[str], y: np.ndarray) -> None:
+        """What a subclass learns besides the estimator, from the training features."""
 
     def predict_proba(self, windows: Windows) -> np.ndarray:
         self._check_fitted()
@@ -556,15 +578,227 @@ class SvmModel(_FeatureModel):
         )
 
 
+# ---- hybrid: the forest with the rules' evidence --------------------------------------------
+#: The rules' verdict on a window or a recording as the hybrid reads it: the label of a periodic
+#: family found (BPFO outer, BPFI inner, 2xBSF rolling_element), ``impulsive`` (the rules'
+#: rolling_element by exclusion: no family, spectral kurtosis >= 1) or ``normal``.
+RULE_VERDICTS: tuple[str, ...] = ("normal", "inner", "outer", "rolling_element", "impulsive")
+#: Likelihood of a confirmed periodic family under any other class (``prior``): the rules confirm a
+#: family by chance with probability below ``alpha`` = 0.01 (binomial window count,
+#: :func:`classify.models.rules.min_confirming_windows`), not a value fitted to any recording.
+CONFIRMED_FALSE_ALARM: float = 0.01
+_VERDICT_CACHE: dict[tuple, str] = {}
+_VERDICT_CACHE_SIZE = 4096
+
+
+def rules_window_verdicts(
+    F: np.ndarray, names: list[str], *, min_harmonics: int = 3, sk_threshold: float = 1.0
+) -> np.ndarray:
+    """The rules' decision on each window (:mod:`classify.models.rules`, step 4) read from its
+    physics features (the envelope group holds the numbers the rules compare): the decision family
+    with the most significant harmonics (then the largest summed dB) among those with at least
+    ``min_harmonics``; else ``impulsive`` when ``sk_max`` >= ``sk_threshold``; else ``normal``."""
+    from classify.models.rules import DECISION_FAMILIES
+
+    ix = {n: i for i, n in enumerate(names)}
+    missing = [f"{f}_n_significant" for f in DECISION_FAMILIES if f"{f}_n_significant" not in ix]
+    if missing or "sk_max" not in ix:
+        raise FrbdError("the hybrid needs the envelope features (features: [time, envelope])")
+    fams = list(DECISION_FAMILIES)
+    nsig = np.column_stack([F[:, ix[f"{f}_n_significant"]] for f in fams])
+    score = np.column_stack([F[:, ix[f"{f}_score_db"]] for f in fams])
+    rank = np.where(nsig >= min_harmonics, nsig * 1e6 + score, -np.inf)
+    best = np.argmax(rank, axis=1)
+    found = np.isfinite(rank[np.arange(len(F)), best])
+    labels = np.array([DECISION_FAMILIES[fams[j]] for j in best], dtype=object)
+    out = np.where(found, labels, np.where(F[:, ix["sk_max"]] >= sk_threshold, "impulsive", "normal"))
+    return out.astype(object)
+
+
+def rules_recording_verdict(X: np.ndarray, fs_hz: float, speed_rpm: float, bearing) -> str:
+    """The rules' diagnosis of the windows ``X`` of one recording (the window-averaged evidence and
+    the confirmation rule of :func:`classify.models.rules.aggregate`) as one of
+    :data:`RULE_VERDICTS`; cached by the windows' digest (the benchmark asks once per seed)."""
+    import hashlib
+
+    from classify.models.rules import DECISION_FAMILIES, EnvelopeRuleClassifier
+
+    a = np.ascontiguousarray(X, dtype=float)
+    key = (
+        float(fs_hz),
+        float(speed_rpm),
+        getattr(bearing, "name", str(bearing)),
+        a.shape,
+        hashlib.blake2b(a.tobytes(), digest_size=16).digest(),
+    )
+    if key not in _VERDICT_CACHE:
+        d = EnvelopeRuleClassifier(fs_hz=fs_hz, speed_rpm=speed_rpm, bearing=bearing).fit(a).diagnose(a)
+        if d.rule == "periodic_family" and d.family in DECISION_FAMILIES:
+            v = DECISION_FAMILIES[d.family]
+        elif d.rule == "impulsive_without_family":
+            v = "impulsive"
+        else:
+            v = "normal"
+        if len(_VERDICT_CACHE) >= _VERDICT_CACHE_SIZE:
+            _VERDICT_CACHE.clear()
+        _VERDICT_CACHE[key] = v
+    return _VERDICT_CACHE[key]
+
+
+def _recording_groups(meta: pd.DataFrame) -> list[tuple[tuple, np.ndarray]]:
+    """Row indices of the windows of one recording at one operating point (``recording_id``; each
+    window alone when the windows have no recording ids)."""
+    ids = (
+        meta["recording_id"].astype(str).to_numpy()
+        if "recording_id" in meta.columns
+        else np.array([f"#{i}" for i in range(len(meta))], dtype=object)
+    )
+    out = []
+    for key, idx in _groups(meta):
+        for rid in dict.fromkeys(ids[idx]):
+            out.append(((*key, rid), idx[ids[idx] == rid]))
+    return out
+
+
+class HybridModel(ForestModel):
+    """The forest on the physics features combined with the rules' verdict (``combine``):
+
+    * ``prior`` (default): the rules' *positive* evidence as a prior at the recording level. When
+      the rules confirm a periodic family in a window's recording (the rules' recording diagnosis
+      of the windows sharing its ``recording_id``, ``evidence: recording``; or its own window,
+      ``evidence: window``), the forest's probabilities of the other classes are multiplied by
+      :data:`CONFIRMED_FALSE_ALARM` (the rules' confirmation is built to be reached by chance with
+      probability below that, ``alpha`` of :func:`classify.models.rules.min_confirming_windows`),
+      i.e. a likelihood ratio of 100 for the confirmed class, and renormalised. A ``normal`` or
+      ``impulsive`` verdict leaves the forest alone: how often the rules miss a fault depends on
+      the machine's signal-to-noise ratio, which the rules cannot know.
+    * ``learned_prior``: naive-Bayes fusion with ``P(verdict | class)`` learned on the training
+      corpus (counts of the rules' window verdicts per class plus one); on simulated training
+      data the rules miss few faults, so a ``normal`` verdict weighs heavily for normal.
+    * ``features``: the rules' window verdict as five one-hot features next to the physics
+      features of the same forest.
+
+    The forest itself is the ``forest`` model's (same features, parameters and seed) except with
+    ``features``. The counts of the training windows' verdicts per class are kept (``explain``).
+    """
+
+    name = "hybrid"
+    defaults: ClassVar[dict[str, Any]] = {**ForestModel.defaults, "combine": "prior", "evidence": "recording"}
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
+        if self.params["combine"] not in ("prior", "learned_prior", "features"):
+            raise FrbdError(
+                "hybrid combine must be 'prior', 'learned_prior' or 'features', got "
+                f"{self.params['combine']!r}"
+            )
+        if self.params["evidence"] not in ("recording", "window"):
+            raise FrbdError(
+                f"hybrid evidence must be 'recording' or 'window', got {self.params['evidence']!r}"
+            )
+
+    def _design(self, windows: Windows) -> tuple[np.ndarray, list[str]]:
+        F, names = physics_features(windows, **self._feature_params())
+        if self.params["combine"] != "features":
+            return F, names
+        v = rules_window_verdicts(F, names)
+        onehot = (v[:, None] == np.array(RULE_VERDICTS, dtype=object)[None, :]).astype(float)
+        return np.hstack([F, onehot]), [*names, *(f"rules_{r}" for r in RULE_VERDICTS)]
+
+    def _after_fit(self, F: np.ndarray, names: list[str], y: np.ndarray) -> None:
+        v = rules_window_verdicts(F, names)
+        counts = np.array([[np.sum((y == c) & (v == r)) for r in RULE_VERDICTS] for c in self.classes_])
+        self.verdict_counts_ = counts.astype(int).tolist()
+        lik = (counts + 1.0) / (counts.sum(axis=1, keepdims=True) + len(RULE_VERDICTS))
+        self.likelihood_ = lik.tolist()
+
+    def _verdicts(self, windows: Windows, F: np.ndarray, names: list[str]) -> np.ndarray:
+        if self.params["evidence"] == "window":
+            return rules_window_verdicts(F, names)
+        out = np.empty(len(windows), dtype=object)
+        bearings = bearings_of(windows.meta)
+        for (fs, rpm, model, _), idx in _recording_groups(windows.meta):
+            out[idx] = rules_recording_verdict(windows.X[idx], fs, rpm, bearings[model])
+        return out
+
+    def predict_proba(self, windows: Windows) -> np.ndarray:
+        self._check_fitted()
+        w = _check_windows(windows)
+        F, names = self._design(w)
+        if names != self.feature_names_:
+            raise FrbdError(f"the {self.name} model was trained on other features than these windows give")
+        p = self.estimator_.predict_proba(self._moved(F))
+        if self.params["combine"] == "features":
+            return p
+        v = self._verdicts(w, F, names)
+        table = self.likelihood_ if self.params["combine"] == "learned_prior" else self.confirmed_likelihood()
+        lik = np.asarray(table, dtype=float)[:, [RULE_VERDICTS.index(x) for x in v]].T
+        post = p * lik
+        return post / np.maximum(post.sum(axis=1, keepdims=True), 1e-300)
+
+    def confirmed_likelihood(self) -> list[list[float]]:
+        """The ``prior`` table, rows ``classes_``, columns :data:`RULE_VERDICTS`: 1 for a
+        confirmed family's own class, :data:`CONFIRMED_FALSE_ALARM` for the other classes, 1 for
+        every class under a ``normal`` or ``impulsive`` verdict."""
+        families = set(RULE_VERDICTS) - {"normal", "impulsive"}
+        return [
+            [1.0 if (v not in families or v == c) else CONFIRMED_FALSE_ALARM for v in RULE_VERDICTS]
+            for c in self.classes_
+        ]
+
+    def predict(self, windows: Windows) -> np.ndarray:
+        return WindowModel.predict(self, windows)
+
+    def explain(self, top: int = 10) -> str:
+        self._check_fitted()
+        forest = super().explain(top)
+        if self.params["combine"] == "features":
+            return f"hybrid (rules' window verdict as 5 one-hot features of the forest)\n{forest}"
+        rec = self.params["evidence"] == "recording"
+        src = "its recording's rules diagnosis" if rec else "its own window's rules verdict"
+        if self.params["combine"] == "prior":
+            head = (
+                "hybrid: forest probabilities of a window; when the rules confirm a periodic family in "
+                f"{src}, the other classes' times {CONFIRMED_FALSE_ALARM:g} (the rules' confirmation "
+                "false-alarm bound), renormalised; a normal or impulsive verdict leaves the forest "
+                "alone. Training windows' rules verdicts per class:"
+            )
+            table, fmt = self.verdict_counts_, "{:15d}"
+        else:
+            head = (
+                "hybrid: forest probabilities of a window x P(rules verdict | class), the verdict being "
+                f"{src}; P learned from the training corpus (counts + 1):"
+            )
+            table, fmt = self.likelihood_, "{:15.3f}"
+        lines = [head, "  class            " + " ".join(f"{r:>15s}" for r in RULE_VERDICTS)]
+        for c, row in zip(self.classes_, table, strict=True):
+            lines.append(f"  {str(c):16s} " + " ".join(fmt.format(x) for x in row))
+        return "\n".join([*lines, forest])
+
+    def get_state(self) -> dict:
+        st = super().get_state()
+        st["likelihood"] = [list(map(float, r)) for r in self.likelihood_]
+        st["verdict_counts"] = [list(map(int, r)) for r in self.verdict_counts_]
+        return st
+
+    @classmethod
+    def from_state(cls, state: dict) -> HybridModel:
+        m = super().from_state(state)
+        m.likelihood_ = [list(map(float, r)) for r in state["likelihood"]]
+        m.verdict_counts_ = [list(map(int, r)) for r in state["verdict_counts"]]
+        return m
+
+
 _CLASSES: dict[str, type[WindowModel]] = {
     "rules": RulesModel,
     "tree": TreeModel,
     "logistic": LogisticModel,
     "forest": ForestModel,
     "svm": SvmModel,
+    "hybrid": HybridModel,
 }
 #: The classifiers on the physics features.
-FEATURE_MODELS: tuple[str, ...] = ("tree", "logistic", "forest", "svm")
+FEATURE_MODELS: tuple[str, ...] = ("tree", "logistic", "forest", "svm", "hybrid")
 
 
 def model_class(name: str) -> type[WindowModel]:
