@@ -244,6 +244,7 @@ def integrate_v2(
     # the dynamic balls; the quasi-static state of the others
     bm = ball_dyn != 0
     dyn = np.zeros(nb, np.bool_)
+    in_win = np.zeros(nb, np.bool_)
     zb = np.zeros(nb)
     vzb = np.zeros(nb)
     fb = np.zeros(nb)
@@ -482,13 +483,12 @@ def integrate_v2(
                     # force alone (summed over these balls, applied after the loop)
                     unl_c += cj
                     unl_s += sj
-                    cn[1] = cj
-                    sn[1] = sj
+                    cpn = cj  # cos(n psi), sin(n psi) by recurrence, in registers
+                    spn = sj
                     for n in range(2, n_outer + 1):
-                        cn[n] = cn[n - 1] * cj - sn[n - 1] * sj
-                        sn[n] = sn[n - 1] * cj + cn[n - 1] * sj
-                        fcm_c[n] += cn[n]
-                        fcm_s[n] += sn[n]
+                        cpn, spn = cpn * cj - spn * sj, spn * cj + cpn * sj
+                        fcm_c[n] += cpn
+                        fcm_s[n] += spn
                     clear[j] = True
                     continue
             du = dvx * cj + dvy * sj
@@ -501,10 +501,12 @@ def integrate_v2(
                 sn[n] = sn[n - 1] * cj + cn[n - 1] * sj
             for n in range(2, n_outer + 1):
                 io = i_outer + 2 * (n - 2)
-                u -= qc[io] * cn[n] + qc[io + 1] * sn[n]
-                du -= vp[io] * cn[n] + vp[io + 1] * sn[n]
-                uom += qc[io] * cn[n] + qc[io + 1] * sn[n]
-                vom += vp[io] * cn[n] + vp[io + 1] * sn[n]
+                wq = qc[io] * cn[n] + qc[io + 1] * sn[n]
+                wv = vp[io] * cn[n] + vp[io + 1] * sn[n]
+                u -= wq
+                du -= wv
+                uom += wq  # the outer ring's own displacement at the ball (balls with mass)
+                vom += wv
             for n in range(2, n_inner + 1):
                 ii = i_inner + 2 * (n - 2)
                 u += qc[ii] * cn[n] + qc[ii + 1] * sn[n]
@@ -688,7 +690,7 @@ def integrate_v2(
         for i in range(n_lin):
             v_start[i] = v[i]
         refine = False
-        for d in range(n_def if any_window else 0):
+        for d in range(n_def if any_window and not bm else 0):
             typ = def_type[d]
             if typ == OUTER or typ == INNER:
                 cd = def_cos[d]
@@ -710,28 +712,32 @@ def integrate_v2(
                     refine = True
             if refine:
                 break
-        if bm:
+        if bm and any_window:
             # each ball is a body while it is in a refinement window, else it follows its contacts
+            # (a refinement window holds a ball: the step is refined)
             for j in range(nb):
-                inwin = False
-                for d in range(n_def):
-                    typ = def_type[d]
-                    if typ == OUTER or typ == INNER:
-                        cd = def_cos[d]
-                        sd = def_sin[d]
-                        if typ == INNER:
-                            cd = def_cos[d] * ct - def_sin[d] * st
-                            sd = def_sin[d] * ct + def_cos[d] * st
+                in_win[j] = False
+            for d in range(n_def):
+                typ = def_type[d]
+                if typ == OUTER or typ == INNER:
+                    cd = def_cos[d]
+                    sd = def_sin[d]
+                    if typ == INNER:
+                        cd = def_cos[d] * ct - def_sin[d] * st
+                        sd = def_sin[d] * ct + def_cos[d] * st
+                    for j in range(nb):
                         if cos_b[j] * cd + sin_b[j] * sd > def_refcos[d]:
-                            inwin = True
-                    elif def_ball[d] == j:
-                        cd = def_cos[d] * cphi - def_sin[d] * sphi
-                        sd = def_sin[d] * cphi + def_cos[d] * sphi
-                        dp = def_phase[k0, d] + (def_phase[k0 + 1, d] - def_phase[k0, d]) * wk
-                        if dp != 0.0:
-                            cd = cd * math.cos(dp) - sd * math.sin(dp)
-                        if abs(cd) > def_refcos[d]:
-                            inwin = True
+                            in_win[j] = True
+                else:
+                    cd = def_cos[d] * cphi - def_sin[d] * sphi
+                    sd = def_sin[d] * cphi + def_cos[d] * sphi
+                    dp = def_phase[k0, d] + (def_phase[k0 + 1, d] - def_phase[k0, d]) * wk
+                    if dp != 0.0:
+                        cd = cd * math.cos(dp) - sd * math.sin(dp)
+                    if abs(cd) > def_refcos[d] and 0 <= def_ball[d] < nb:
+                        in_win[def_ball[d]] = True
+            for j in range(nb):
+                inwin = in_win[j]
                 if inwin and not dyn[j] and clear[j]:
                     # a window opens 2.5 coarse steps before a defect: no drop yet, no inner load
                     uo, vo = _outer_raceway(cos_b[j], sin_b[j], qc, vp, i_outer, n_outer)
