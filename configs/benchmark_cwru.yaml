@@ -31,7 +31,11 @@ classifiers:                       # name: parameters (classify.models defaults 
   svm: {}
   hybrid: {n_estimators: 200}      # the forest + the rules' confirmed combs as a prior (docs/benchmark.md)
   cnn_raw: {max_epochs: 12, patience: 3, augment: true}
-  cnn_envelope: {max_epochs: 12, patience: 3, augment: true}
+  # cnn_envelope (issue 12, chosen on the drive end, docs/benchmark.md "The CNNs"): the envelope
+  # spectrum over its local floor (running median of 1 order), one mean/std for all bins, and 3
+  # shaft-modulated copies of each training window (modulation at orders 1-4, any machine's unbalance)
+  cnn_envelope: {max_epochs: 12, patience: 3, augment: true, floor_orders: 1.0, standardise: global,
+                 modulation_copies: 3}
 # Two targets, neither tuned on the other: the drive end (6205-2RS, 60 fault records) and the fan
 # end (6203-2RS, the paper's bearing, 25 fault records), each with its own transfer path
 # calibrated on the first half of the healthy 97.mat (`frbd calibrate 97.mat --channel DE|FE
@@ -58,6 +62,8 @@ targets:
       uncalibrated: []
 da:                                # sim_to_real_da: the models adapted to the target's unlabelled windows
   classifiers: [tree, logistic, forest, svm, hybrid, cnn_raw, cnn_envelope]
+  coral_classifiers: [cnn_envelope]   # sim_to_real_da_coral: deep CORAL on the unlabelled windows + AdaBN
+  coral_weight: 1.0
 ablation:                          # the primary target's corpus in each variant, 40 signals per class
   set: {sweep.0.samples: 40, sweep.1.samples: 40, sweep.2.samples: 40, sweep.3.samples: 40}
   variants: [rigid_dry, rigid_grease, flexible_dry, flexible_grease]

@@ -4,6 +4,7 @@ configs (one-line errors, exit 2)."""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import shutil
@@ -48,6 +49,8 @@ SCENARIOS = {  # (scenario, target) of the quick run
     *((f"noise_snr_{s:g}", "cwru_de") for s in QUICK["snr_db"]),
     *((f"ablation_{v}", "cwru_de") for v in QUICK["ablation_variants"]),
 }
+if importlib.util.find_spec("torch") is not None:  # the CNNs' deep CORAL scenario
+    SCENARIOS |= {("sim_to_real_da_coral", t) for t in TARGETS}
 
 
 def run(args):
@@ -170,7 +173,11 @@ def test_quick_targets_normal_half_and_da(quick):
     assert any("unlabelled" in n for n in res["notes"])
     da = [r for r in res["results"] if r["scenario"] == "sim_to_real_da"]
     assert {r["classifier"] for r in da} >= set(FEATURE_MODELS)
-    for r in da:
+    coral = [r for r in res["results"] if r["scenario"] == "sim_to_real_da_coral"]
+    assert {r["classifier"] for r in coral} <= {"cnn_raw", "cnn_envelope"}
+    if coral:
+        assert any("deep CORAL" in n and "without its label" in n for n in res["notes"])
+    for r in da + coral:
         n_windows = sum(x["n_windows"] for x in res["records"] if x["target"] == r["target"])
         assert r["n_target_windows_unlabelled"] == n_windows
     # the corpora: one per target and seed, each seeded differently
@@ -537,6 +544,10 @@ def test_bad_classifier_and_values_are_one_line(tmp_path):
     assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "max_depth")
     p = write_config(tmp_path, window_s=-1)
     assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "window_s")
+    p = write_config(tmp_path, da={"coral_classifiers": ["forest"]})
+    assert_one_line_error(
+        ["benchmark", p, "--report", tmp_path / "r"], "da.coral_classifiers: 'forest' is not a CNN"
+    )
     assert_one_line_error(["benchmark", tmp_path / "none.yaml", "--report", tmp_path / "r"], "does not exist")
     p = write_config(tmp_path)
     assert_one_line_error(["benchmark", p, "--report", tmp_path / "r", "--classifiers", "rulez"], "rules")

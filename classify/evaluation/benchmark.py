@@ -102,6 +102,12 @@ SPLIT_NOTES = {
         "recordings was seen unlabelled before the test (feature standardisation on the target for the "
         "feature models, AdaBN batch-norm statistics for the CNNs); no test label is used."
     ),
+    "sim_to_real_da_coral": (
+        "CNNs trained with deep CORAL on the target's unlabelled windows (every window of the tested "
+        "recordings was seen without its label during training: the covariance of the network's "
+        "penultimate features on the target is pulled towards the simulated corpus'), then AdaBN on "
+        "the same windows; no test label is used."
+    ),
     "sim_to_real_uncalibrated": (
         "as sim_to_real, on the same sweep simulated without the calibration fragment (the model's "
         "default transfer path and noise): what the calibration is worth."
@@ -221,6 +227,12 @@ class DAConfig(_Strict):
     classifiers: list[str] = Field(
         default_factory=lambda: ["tree", "logistic", "forest", "svm", "cnn_raw", "cnn_envelope"]
     )
+    coral_classifiers: list[str] = Field(
+        default_factory=list,
+        description="CNNs also trained with deep CORAL on the target's unlabelled windows "
+        "(scenario sim_to_real_da_coral)",
+    )
+    coral_weight: float = Field(1.0, gt=0, description="weight of the deep CORAL loss")
 
 
 class QuickConfig(_Strict):
@@ -366,6 +378,9 @@ def load_benchmark_config(config) -> tuple[BenchmarkConfig, Path, str]:
     for n in cfg.da.classifiers:
         if n not in CLASSIFIER_NAMES or n == "rules":
             raise FrbdError(f"{source}: da.classifiers: {n!r} is not a trained classifier")
+    for n in cfg.da.coral_classifiers:
+        if n not in _TORCH_NAMES:
+            raise FrbdError(f"{source}: da.coral_classifiers: {n!r} is not a CNN ({', '.join(_TORCH_NAMES)})")
     corpora = [(f"targets.{k}.sim_to_real", t.sim_to_real) for k, t in targets_of(cfg).items()]
     for where, corpus in (*corpora, ("ablation", cfg.ablation)):
         for key in ("config", "calibration"):
@@ -635,6 +650,13 @@ def check_no_leakage(windows: Windows, folds: Iterable) -> None:
             both = sorted(set(ids[tr]) & set(ids[te]))
             if both:
                 raise FrbdError(f"fold {j}: {what} {', '.join(both[:3])} on both sides (leakage)")
+
+
+def unlabelled(windows: Windows) -> Windows:
+    """The windows with only what an unlabelled target gives: samples, ``fs``, ``speed_rpm`` and
+    ``recording_id`` (no fault type, location, size or bearing), for the domain adaptation."""
+    keep = [c for c in ("recording_id", "fs", "speed_rpm") if c in windows.meta.columns]
+    return Windows(X=windows.X, meta=windows.meta[keep].reset_index(drop=True))
 
 
 def _subset(windows: Windows, idx: np.ndarray) -> Windows:
@@ -1216,6 +1238,14 @@ def _execute(
             "standardisation on the target for the feature models, AdaBN for the CNNs); no test label is "
             "used."
         )
+    coral_names = [n for n in names if cfg.da.enabled and n in cfg.da.coral_classifiers]
+    if coral_names:
+        run.notes.append(
+            f"sim_to_real_da_coral: {', '.join(coral_names)} trained with deep CORAL (weight "
+            f"{cfg.da.coral_weight:g}) on the target's unlabelled windows (every window of the tested "
+            "recordings was seen, without its label, during training), then AdaBN on them; no test label "
+            "is used."
+        )
     snrs = cfg.quick.snr_db if quick and cfg.quick.snr_db is not None else cfg.noise.snr_db
 
     # sim -> real, per target and seed (noise on the primary target's models)
@@ -1287,6 +1317,34 @@ def _execute(
                             n_train_windows=n_train,
                             n_target_windows_unlabelled=len(real_w),
                             fit_s=fit_s + adapt_s,
+                            test_s=ev.wall_time_s,
+                        )
+                    if n in coral_names:
+                        t1 = time.perf_counter()
+                        cor = (
+                            run.make(n, seed)
+                            .set_params(coral_weight=float(cfg.da.coral_weight))
+                            .fit(sim_w, target=unlabelled(real_w))
+                            .adapted(unlabelled(real_w))
+                        )
+                        cor_s = time.perf_counter() - t1
+                        if seed == seeds[0]:
+                            save_model(
+                                cor,
+                                models_dir / f"sim_to_real_da_coral_{tname}_{n}{model_suffix(cor)}",
+                                overwrite=True,
+                                training=training,
+                            )
+                        ev = run.evaluate(cor, real)
+                        run.add(
+                            "sim_to_real_da_coral",
+                            n,
+                            ev,
+                            target=tname,
+                            seed=seed,
+                            n_train_windows=n_train,
+                            n_target_windows_unlabelled=len(real_w),
+                            fit_s=cor_s,
                             test_s=ev.wall_time_s,
                         )
                     for snr, recs in noisy.items():

@@ -879,6 +879,13 @@ class CnnRawModel(_TorchWindowModel):
         Expected window length in samples (default: that of the training windows; >= 512).
     n_threads : int
         torch threads used inside ``fit`` and ``predict`` (the caller's setting is restored).
+    augment : bool
+        Noise of a random level and a random gain on every training batch.
+    coral_weight : float
+        Weight of the deep CORAL loss when ``fit`` is given unlabelled ``target`` windows.
+    modulation_copies : int
+        Shaft-modulated copies of each training window (:func:`shaft_modulated`; needs ``fs``
+        and ``speed_rpm``), 0 for none.
 
     Attributes
     ----------
@@ -940,6 +947,14 @@ class CnnEnvelopeModel(_TorchWindowModel):
         Points of the order axis (default 384, steps of 1/32 order).
     highpass_fraction : float
         High-pass edge before enveloping, as a fraction of the Nyquist frequency (default 0.1).
+    augment, coral_weight, modulation_copies
+        As for :class:`CnnRawModel`.
+    floor_orders : float, optional
+        Divide each spectrum by its running median over this many orders (its local floor)
+        instead of its median (default None: the median).
+    standardise : {"per_bin", "global"}
+        Standardise each order bin with its own training mean and std (default) or all bins with
+        one mean and std (keeps the relative line heights).
 
     Attributes
     ----------
