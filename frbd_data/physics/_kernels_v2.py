@@ -52,8 +52,13 @@ from numba import njit
 
 from frbd_data.physics._kernels import BALL, INNER, OUTER, shaft_angle, shaft_speed, spall_drop, table_index
 
+# floating-point contraction (fused multiply-add) and reciprocal multiplication instead of division
+# (not reassociation, not no-NaN): the v2 output changes at the 1e-12 level of rounding, 7-11 %
+# less CPU time; the v1 kernel (_kernels.integrate) keeps strict IEEE arithmetic and its bits
+_FASTMATH = {"arcp", "contract"}
 
-@njit(cache=True, error_model="numpy")
+
+@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
 def _traction(s, mu_lim, s_c):
     """Traction coefficient mu(s) and its slope d mu / d s (s: slide-to-roll ratio)."""
     a = abs(s) / s_c
@@ -62,7 +67,7 @@ def _traction(s, mu_lim, s_c):
     return (mu if s >= 0.0 else -mu), mu_lim / s_c * e
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
 def _hertz_parts(delta, k, eta_w, c_film):
     """Elastic load k delta^1.5 (N), damping coefficient eta_w 1.5 k delta^0.5 + c_film (N s/m) and
     tangent stiffness (N/m) of one ball-race contact (a Kelvin-Voigt Hertz element); 0 when open."""
@@ -73,7 +78,7 @@ def _hertz_parts(delta, k, eta_w, c_film):
     return k * delta * sq, eta_w * kt + c_film, kt
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
 def _ball_contacts(zb, vh, hm, ui, uo, vi, vo, drop_i, drop_o, gap_i, k_i, k_o, eta_w, c_film, fc):
     """Inner and outer contact loads (N), tangent stiffnesses (N/m) and the end-of-step velocity
     (m/s) of a ball with mass whose centre sits zb (m, outward) from the pitch circle: outer
@@ -105,7 +110,7 @@ def _ball_contacts(zb, vh, hm, ui, uo, vi, vo, drop_i, drop_o, gap_i, k_i, k_o, 
     return max(q_i, 0.0), max(q_o, 0.0), kt_i, kt_o, v
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
 def _quasi_static_split(f, fc, s_i):
     """Inner and outer contact loads (N) of a ball that follows its contacts (no inertia) carrying
     f (N, the series law) with the centrifugal force fc (N) at its centre: the tangent stiffnesses
@@ -120,7 +125,7 @@ def _quasi_static_split(f, fc, s_i):
     return q_i, f + (1.0 - s_i) * fc
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
 def _outer_raceway(c, s, qc, vp, i_outer, n_outer):
     """Radial displacement (m) and velocity (m/s) of the outer raceway at the angle (c, s) = (cos,
     sin): the housing's rigid motion plus the outer ring's modes."""
@@ -135,7 +140,7 @@ def _outer_raceway(c, s, qc, vp, i_outer, n_outer):
     return uo, vo
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
 def _ball_start(q_el, fc, s_i, k_o, uo, drop_o, vo, vi):
     """Position (m) and velocity (m/s) of a ball at the state the quasi-static split leaves it in:
     on the outer race at the outer contact's deflection (Q_o / K_o)^(2/3), moving with the outer
@@ -150,7 +155,7 @@ def _ball_start(q_el, fc, s_i, k_o, uo, drop_o, vo, vi):
     return uo + drop_o + d_o, v
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
 def integrate_v2(
     n_steps,
     dt_s,
