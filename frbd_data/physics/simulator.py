@@ -700,9 +700,11 @@ STABILITY_OMEGA_DT = 1.9
 REFINE_HOLD_DECAYS = 1.5
 REFINE_HOLD_MIN_S = 3e-4
 #: balls with mass: the fine step keeps omega_ball dt at most this (the ball's radial mode, elastic
-#: part explicit in the kick-drift-kick, stable to 2; its contacts' damping is implicit),
-#: omega_ball at the largest static ball load
-BALL_OMEGA_DT = 0.5
+#: part explicit in the kick-drift-kick, stable to 2, frequency off by (omega dt)^2 / 24 = 2 % of a
+#: mode the contacts over-damp; its contacts' damping is implicit), omega_ball at the largest static
+#: ball load. 4 fine steps for the 6203 instead of 6 at 0.5; 1.0 moved the chattering L 0.6 mm
+#: spall's RMS by 6 % from a 0.25 run, 0.7 by 0.8 %, 0.5 by 2.8 % (docs/physics.md)
+BALL_OMEGA_DT = 0.7
 #: balls with mass: a ball stays a body this many decay times 1/(zeta_b omega_b) of its radial mode
 #: after leaving a defect (and at least the refinement window's 2.5 coarse steps), so that its
 #: vibration has died out (e^-5 = 0.7 %) when it returns to following its contacts
