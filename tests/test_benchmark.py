@@ -570,3 +570,36 @@ def test_corpus_spec_applies_the_overrides(tmp_path):
 
     spec = _corpus_spec(REPO / "configs" / "cwru_like.yaml", None, {"model.races": "rigid"}, "bench.yaml")
     assert spec.config["model"]["races"] == "rigid"
+
+
+# ---- the simulator physics of the corpora (issue 13: sim->real with the v2 options) ----------
+def test_physics_presets_are_sweep_overrides_of_the_default_model():
+    from classify.evaluation.benchmark import _corpus_spec, physics_overrides
+    from frbd_data.physics.simulator import ModelOptions
+
+    assert physics_overrides("v1") == {}
+    v2 = physics_overrides("v2")
+    assert v2 == {"model.multirate": True, "model.unbalance_grade_mm_s": 6.3, "model.cage": "traction"}
+    assert physics_overrides("v2-kinematic-cage") == {
+        "model.multirate": True,
+        "model.unbalance_grade_mm_s": 6.3,
+    }
+    # the overrides turn a shipped corpus config into a v2 sweep, and change its hash
+    cfg = REPO / "configs" / "cwru_dr.yaml"
+    cal = REPO / "configs" / "cwru_dr_calibration_de.yaml"
+    base = _corpus_spec(cfg, cal, {}, "test")
+    spec = _corpus_spec(cfg, cal, v2, "test")
+    assert spec.config_sha256 != base.config_sha256
+    assert _corpus_spec(cfg, cal, physics_overrides("v1"), "test").config_sha256 == base.config_sha256
+    model = dict(spec.config["model"])  # the parsed sweep carries the v2 options
+    assert (model["multirate"], model["unbalance_grade_mm_s"], model["cage"]) == (True, 6.3, "traction")
+    assert ModelOptions(**{k: v for k, v in model.items() if k in ModelOptions.__dataclass_fields__}).uses_v2
+
+
+def test_bad_physics_is_one_line(tmp_path):
+    p = write_config(tmp_path, physics="v3")
+    assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "physics")
+    p = write_config(tmp_path)
+    code, out, err = run(["benchmark", p, "--report", tmp_path / "r", "--physics", "v3"])
+    assert code == 2 and "v3" in err and "Traceback" not in err
+    assert not (tmp_path / "r").exists()

@@ -69,7 +69,14 @@ def _summary_lines(out: dict) -> list[str]:
     help="Stop at the first real recording that cannot be loaded or diagnosed (exit 1) instead of "
     "skipping and listing it.",
 )
-def benchmark(config, report_dir, quick, data_root, classifiers, overwrite, as_json, fail_fast):
+@click.option(
+    "--physics",
+    type=click.Choice(["v1", "v2", "v2-kinematic-cage"]),
+    default=None,
+    help="Simulator physics of every corpus (default: the config's physics, v1 = the default "
+    "model); v2 corpora are cached apart from v1 ones.",
+)
+def benchmark(config, report_dir, quick, data_root, classifiers, overwrite, as_json, fail_fast, physics):
     """Benchmark every classifier of CONFIG: sim->real per target (with and without unsupervised
     domain adaptation), leak-free real->real splits (fault size, load, recording), noise
     robustness and the model-variant ablation; every trained result is a mean ± std over the
@@ -103,6 +110,7 @@ def benchmark(config, report_dir, quick, data_root, classifiers, overwrite, as_j
             classifiers=names,
             overwrite=overwrite,
             fail_fast=fail_fast,
+            physics=physics,
         )
     except RecordingFailedError as exc:  # --fail-fast: a recording failed, not the usage
         click.echo(f"frbd: error: {exc}", err=True)

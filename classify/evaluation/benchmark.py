@@ -281,6 +281,11 @@ class BenchmarkConfig(_Strict):
     ablation: AblationConfig = Field(default_factory=AblationConfig)
     splits: SplitsConfig = Field(default_factory=SplitsConfig)
     noise: NoiseConfig = Field(default_factory=NoiseConfig)
+    physics: Literal["v1", "v2", "v2-kinematic-cage"] = Field(
+        "v1",
+        description="simulator physics of every corpus (frbd_data.physics.simulator.model_for; "
+        "v1: the default model)",
+    )
     cache: str | None = None
     workers: int | None = Field(None, ge=1)
     quick: QuickConfig = Field(default_factory=QuickConfig)
@@ -1029,9 +1034,11 @@ class _Runner:
 
     # -- corpora
     def corpus(self, name: str, config: str, calibration: str | None, overrides: dict) -> Path:
-        over = dict(overrides)
+        over = {**physics_overrides(self.cfg.physics), **overrides}
         if self.quick:
             over.update(self.cfg.quick.set)
+        if self.cfg.physics != "v1":  # its own cache folder: a v1 corpus stays reusable
+            name = f"{name}_{self.cfg.physics}"
         spec = _corpus_spec(
             self.path(config), self.path(calibration) if calibration else None, over, self.source
         )
@@ -1051,6 +1058,22 @@ class _Runner:
         from classify.features.windowing import dataset_windows
 
         return dataset_windows(path, self.cfg.window_s, resample_hz=self.cfg.resample_hz)
+
+
+def physics_overrides(physics: str) -> dict[str, Any]:
+    """The sweep overrides (``model.<field>``) that turn the default model into the named physics
+    preset (:func:`frbd_data.physics.simulator.model_for`): the preset's fields that differ from
+    the default model's, races and lubrication excepted (the ablation sets those)."""
+    import dataclasses
+
+    from frbd_data.physics.simulator import ModelOptions, model_for
+
+    preset, default = model_for(physics), ModelOptions()
+    return {
+        f"model.{f.name}": getattr(preset, f.name)
+        for f in dataclasses.fields(ModelOptions)
+        if f.name not in ("races", "lubrication") and getattr(preset, f.name) != getattr(default, f.name)
+    }
 
 
 def _available(cfg: BenchmarkConfig, only: Sequence[str] | None, notes: list[str]) -> list[str]:
@@ -1098,6 +1121,7 @@ def run_benchmark(
     classifiers: Sequence[str] | None = None,
     overwrite: bool = False,
     fail_fast: bool = False,
+    physics: str | None = None,
 ) -> dict:
     """Run the benchmark and write its report.
 
@@ -1113,6 +1137,9 @@ def run_benchmark(
     overwrite : replace an existing report, and re-simulate a cached corpus that is stale or broken
     fail_fast : stop at the first real recording that cannot be loaded or diagnosed
         (:class:`~frbd_data.recordings.loaders.RecordingFailedError`) instead of skipping and listing it
+    physics : simulator physics of every corpus (``v1``, ``v2``, ``v2-kinematic-cage``; default: the
+        config's ``physics``, itself ``v1`` by default); a corpus of another physics than v1 is cached
+        under its name plus ``_<physics>``
 
     Returns
     -------
@@ -1135,6 +1162,7 @@ def run_benchmark(
             classifiers=classifiers,
             overwrite=overwrite,
             fail_fast=fail_fast,
+            physics=physics,
         )
 
 
@@ -1149,9 +1177,16 @@ def _execute(
     classifiers,
     overwrite,
     fail_fast=False,
+    physics=None,
 ) -> dict:
     t_start = time.perf_counter()
     cfg, base, source = load_benchmark_config(config)
+    if physics is not None:
+        from frbd_data.physics.simulator import PHYSICS
+
+        if physics not in PHYSICS:
+            raise UnknownNameError("physics", physics, PHYSICS)
+        cfg = cfg.model_copy(update={"physics": physics})
     report_dir = Path(report_dir)
     _check_report_dir(report_dir, overwrite)
     run = _Runner(
@@ -1554,6 +1589,7 @@ def _execute(
         "resample_hz": cfg.resample_hz,
         "classifiers": {n: run.params(n) for n in names},
         "seeds": seeds,
+        "physics": cfg.physics,
         "targets": {
             k: {
                 "fault_end": t.fault_end,
@@ -1788,6 +1824,7 @@ def report_markdown(out: Mapping) -> str:
         )
         + f", windows of {out['window_s']:g} s at {out['resample_hz']:g} Hz",
         f"- classifiers: {', '.join(clfs)}; seeds {', '.join(map(str, seeds))} (corpus and training)",
+        f"- simulator physics of the corpora: {out.get('physics', 'v1')}",
         f"- wall time: {out['timings_s'].get('total', float('nan')):.0f} s",
         "- accuracy is per recording (a model decides a recording by its mean window probability, the "
         "rules by their recording diagnosis, as `frbd evaluate`), mean ± sample std over the seeds; "
