@@ -3,11 +3,12 @@
 import json
 from collections import Counter
 
+import numpy as np
 import pandas as pd
 import pytest
 from click.testing import CliRunner
 from conftest import CWRU_DIR as CWRU
-from conftest import cwru_skip_reason
+from conftest import cwru_select, cwru_skip_reason
 
 from frbd_data.cli import main
 
@@ -68,6 +69,11 @@ def test_claims_schema(run):
         assert {"claim", "paper", "frbd", "holds"} <= set(c)
         assert isinstance(c["holds"], bool)
         assert all(isinstance(c[k], str) and c[k] for k in ("claim", "paper", "frbd"))
+        # evidence against the claim itself, only on a claim that does not hold
+        assert isinstance(c["contradicted_by"], str)
+        if c["contradicted_by"]:
+            assert not c["holds"]
+            assert c["contradicted_by"].startswith(("the paper's own numbers: ", "the real records: "))
     by = Counter(c["claim"].split(":")[0] for c in claims)
     assert (by["Fig. 6"], by["Fig. 12"], by["Table 4"], by["Sec. 3.3"]) == (4, 3, 2, 3)
     for item in (
@@ -100,6 +106,112 @@ def test_known_results(run):
             assert c["holds"] is False and c["frbd"].startswith("not run: pass --benchmark DIR")
     assert next(c for k, c in claims.items() if k.startswith("Table 3"))["holds"] is True
     assert next(c for k, c in claims.items() if k.startswith("Fig. 7"))["holds"] is True
+
+
+def test_report_counts_the_contradicted_claims(run):
+    out, output = run
+    claims = json.loads((out / "claims.json").read_text())
+    n_ok = sum(c["holds"] for c in claims)
+    n_con = sum(bool(c["contradicted_by"]) for c in claims)
+    assert n_con >= 1  # the paper's own Fig. 6 peaks, with or without CWRU
+    assert f"{n_ok} of {len(claims)} claims hold, {n_con} more contradicted" in output
+    assert (
+        f"of the {len(claims) - n_ok} that do not, {n_con} are contradicted"
+        in (out / "report.md").read_text()
+    )
+    assert output.count("[FAILS, contradicted]") == n_con
+
+
+def _claim(out, prefix: str) -> dict:
+    return next(c for c in json.loads((out / "claims.json").read_text()) if c["claim"].startswith(prefix))
+
+
+def _present(rows: pd.DataFrame) -> list[str]:
+    return sorted(f for f in rows["file"] if (CWRU / f).is_file())
+
+
+def test_harmonics_contradicted_rule():
+    """Contradicted when fewer than half of the real records decay steadily (half is not fewer)."""
+    from classify.reproduce.paper import _decays, _harmonics_contradicted
+
+    assert _decays([5, 4, 3, 2, 1]) and not _decays([4, 5, 3, 2, 1]) and not _decays([5, 4, 4, 2, 1])
+
+    def frame(flags):
+        return pd.DataFrame(
+            {
+                "fault_end": ["DE", "FE"] * (len(flags) // 2) + ["DE"] * (len(flags) % 2),
+                "decays": flags,
+                "largest_harmonic": [1] * len(flags),
+            }
+        )
+
+    assert _harmonics_contradicted(frame([True, True, False, False, False])).startswith(
+        "the real records: by the same test only 2 of the 5 "
+    )
+    assert _harmonics_contradicted(frame([True, True, True, False, False])) == ""
+    assert _harmonics_contradicted(frame([True, False, True, False])) == ""
+
+
+@pytest.mark.skipif(not HAVE_CWRU, reason=cwru_skip_reason(294, 298, 302, 278) or "CWRU records present")
+def test_cwru_outer_race_harmonics(run):
+    """Fig. 6 decay: every 12 kHz outer-race record of FILES.csv (both ends) measured, the steady
+    decay recomputed from the lines, and the claim contradicted exactly when fewer than half decay."""
+    out, _ = run
+    expect = _present(cwru_select(fs_hz=12000.0, element="outer_race", fault_end=["DE", "FE"]))
+    df = pd.read_csv(out / "fig6_cwru_harmonics.csv")
+    assert sorted(df["file"]) == expect
+    amps = df[[f"h{h}_amplitude_m2_s4" for h in range(1, 6)]].to_numpy(dtype=float)
+    assert np.all(amps > 0)
+    assert list(df["decays"]) == [bool(np.all(np.diff(a) < 0)) for a in amps]
+    assert list(df["largest_harmonic"]) == [int(np.argmax(a)) + 1 for a in amps]
+    c = _claim(out, "Fig. 6: the BPFO harmonics decay")
+    k, n = int(df["decays"].sum()), len(df)
+    assert bool(c["contradicted_by"]) == (not c["holds"] and 2 * k < n)
+    if c["contradicted_by"]:
+        assert f"only {k} of the {n} CWRU" in c["contradicted_by"]
+
+
+@pytest.mark.skipif(not HAVE_CWRU, reason=cwru_skip_reason(294, 298, 302, 278) or "CWRU records present")
+def test_cwru_motor_load_is_not_a_radial_load(run):
+    """Fig. 12: the CWRU inner/outer records of FILES.csv against their motor load, the Fig. 12 test
+    per faulty bearing recomputed; reported in the claim but never counted as a contradiction."""
+    out, _ = run
+    sel = cwru_select(fs_hz=12000.0, element=["inner_race", "outer_race"], fault_end=["DE", "FE"])
+    files = pd.read_csv(out / "fig12_load_cwru_files.csv")
+    assert sorted(files["file"]) == _present(sel)
+    fits = pd.read_csv(out / "fig12_load_cwru_fit.csv")
+    sel = sel[[(CWRU / f).is_file() for f in sel["file"]]]
+    bearing = sel["fault_end"] + "/" + sel["label"].str.rsplit("_", n=1).str[0]
+    assert len(fits) == int((sel.groupby(bearing)["load_hp"].nunique() == 4).sum())
+    for r in fits.itertuples():
+        g = files[files.bearing_id == r.bearing_id].sort_values("load_hp")
+        for st, r2 in (("rms_m_s2", r.rms_r2), ("max_m_s2", r.max_r2)):
+            y = g[st].to_numpy()
+            pred = np.polyval(np.polyfit(g["load_hp"], y, 1), g["load_hp"])
+            assert r2 == pytest.approx(1 - np.sum((y - pred) ** 2) / np.sum((y - y.mean()) ** 2), abs=1e-3)
+    c = _claim(out, "Fig. 12: RMS and MAX grow with the radial load")
+    assert c["contradicted_by"] == ""
+    if not c["holds"]:
+        assert "cannot contradict" in c["why"] and f"of the {len(fits)} faulty bearings" in c["why"]
+
+
+@pytest.mark.skipif(not HAVE_CWRU, reason=cwru_skip_reason(294, 298, 302, 278) or "CWRU records present")
+def test_fig13_dip_against_the_cwru_sizes(run):
+    """Fig. 13 (simulation): contradicted by the records exactly when every location that is not
+    monotone in the simulation is not monotone in the CWRU statistics by fault size either."""
+    out, _ = run
+    sim = pd.read_csv(out / "fig13_size_sim.csv")
+    real = pd.read_csv(out / "fig13_size_cwru.csv")
+
+    def mono(df, loc):
+        sub = df[df.location == loc]
+        return all(bool(np.all(np.diff(sub[st].to_numpy()) > 0)) for st in ("rms_m_s2", "max_m_s2"))
+
+    failing = [loc for loc in ("inner", "outer") if not mono(sim, loc)]
+    c = _claim(out, "Fig. 13: RMS and MAX increase with the defect length")
+    assert bool(c["contradicted_by"]) == bool(failing and not any(mono(real, loc) for loc in failing))
+    cd = _claim(out, "Fig. 13c,d:")
+    assert bool(cd["contradicted_by"]) == (not cd["holds"])
 
 
 def test_table3_values(run):

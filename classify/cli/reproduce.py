@@ -49,7 +49,8 @@ def reproduce() -> None:
 def paper(out_dir, quick, cwru_root, benchmark_dir, overwrite, physics):
     """Wang et al. (Machines 2025): Tables 3-4, Figs. 5-7 and 9-13, Sec. 3.3, each beside the paper.
 
-    Writes figures, tables, report.md and claims.json (claim, paper, frbd, holds) to --out.
+    Writes figures, tables, report.md and claims.json (claim, paper, frbd, holds, why,
+    contradicted_by) to --out.
     """
     from classify.reproduce.paper import reproduce_paper
 
@@ -64,10 +65,12 @@ def paper(out_dir, quick, cwru_root, benchmark_dir, overwrite, physics):
     )
     claims = res["claims"]
     click.echo(
-        f"{res['n_holds']} of {len(claims)} claims hold ({'quick' if quick else 'full'} run, "
+        f"{res['n_holds']} of {len(claims)} claims hold, {res['n_contradicted']} more contradicted by the "
+        f"paper's own numbers or the real records ({'quick' if quick else 'full'} run, "
         f"physics {physics}, "
         f"{res['elapsed_s']:.0f} s)"
     )
     for c in claims:
-        click.echo(f"  [{'holds' if c['holds'] else 'FAILS'}] {c['claim']}")
+        tag = "holds" if c["holds"] else ("FAILS, contradicted" if c["contradicted_by"] else "FAILS")
+        click.echo(f"  [{tag}] {c['claim']}")
     click.echo(f"report: {Path(out_dir) / 'report.md'}")

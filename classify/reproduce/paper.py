@@ -134,7 +134,10 @@ def settings_for(quick: bool, physics: str = "v1") -> Settings:
 @dataclass
 class Claim:
     """One of the paper's results beside frbd's: ``holds`` says whether frbd reproduces it and
-    ``why`` explains a failure (or how it was judged)."""
+    ``why`` explains a failure (or how it was judged). ``contradicted_by`` is set on a claim that does
+    not hold when the paper's own numbers or the real (CWRU) records contradict the claim itself:
+    it starts with "the paper's own numbers: " or "the real records: " and gives the measured
+    numbers; empty otherwise."""
 
     claim: str
     paper: str
@@ -142,6 +145,7 @@ class Claim:
     holds: bool
     why: str = ""
     item: str = ""
+    contradicted_by: str = ""
 
     def to_dict(self) -> dict:
         return {
@@ -151,6 +155,7 @@ class Claim:
             "holds": bool(self.holds),
             "item": self.item,
             "why": self.why,
+            "contradicted_by": "" if self.holds else self.contradicted_by,
         }
 
 
@@ -166,8 +171,12 @@ class Item:
     notes: list[str] = field(default_factory=list)
     figures: dict[str, Callable[[Path], None]] = field(default_factory=dict)
 
-    def claim(self, claim: str, paper: str, frbd: str, holds: bool, why: str = "") -> None:
-        self.claims.append(Claim(claim, paper, frbd, bool(holds), why, self.key))
+    def claim(
+        self, claim: str, paper: str, frbd: str, holds: bool, why: str = "", contradicted_by: str = ""
+    ) -> Claim:
+        c = Claim(claim, paper, frbd, bool(holds), why, self.key, contradicted_by)
+        self.claims.append(c)
+        return c
 
 
 # ---- shared helpers ----------------------------------------------------------------------
@@ -412,9 +421,62 @@ def cage_speed(s: Settings) -> Item:
 
 
 # ---- Fig. 5 and 6: four variants --------------------------------------------------------------
-def four_variants(s: Settings) -> Item:
+def _decays(amps) -> bool:
+    """Steady decay: each harmonic's line below the one before (the test of the Fig. 6 claim)."""
+    return bool(np.all(np.diff(np.asarray(amps, dtype=float)) < 0))
+
+
+def _cwru_harmonics(root: Path, window_s: float) -> pd.DataFrame:
+    """The 1x-5x BPFO lines of every CWRU 12 kHz outer-race record in ``root`` (both ends, every
+    position and motor load), each on the sensor of its faulty bearing, measured as in the Fig. 6
+    claim (the squared envelope of the whole band, windows of ``window_s``): one row per file."""
+    from frbd_data.recordings.loaders import cwru_table, load_cwru
+
+    t = cwru_table()
+    sel = t[(t.fs_hz == 12000) & (t.fault_type == "outer") & t.fault_end.isin(["DE", "FE"])]
+    rows = []
+    for num, row in sel.iterrows():
+        p = _cwru_file(root, int(num))
+        if p is None:
+            continue
+        e = _ses(load_cwru(p, row.fault_end), window_s)
+        bpfo = e.fault_frequencies_hz["bpfo"]
+        amps = [e.line(h * bpfo)["raw_amplitude"] for h in range(1, 6)]
+        rows.append(
+            {
+                "file": f"{num}.mat",
+                "label": row.label,
+                "fault_end": row.fault_end,
+                "load_hp": row.load_hp,
+                **{f"h{h}_amplitude_m2_s4": amps[h - 1] for h in range(1, 6)},
+                "largest_harmonic": int(np.argmax(amps)) + 1,
+                "decays": _decays(amps),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def _harmonics_contradicted(real: pd.DataFrame) -> str:
+    """The real records contradict the steady decay when fewer than half of them decay steadily."""
+    n, k = len(real), int(real["decays"].sum())
+    if n == 0 or 2 * k >= n:
+        return ""
+    ends = ", ".join(
+        f"{'drive' if end == 'DE' else 'fan'} end {int(g['decays'].sum())}/{len(g)}"
+        for end, g in real.groupby("fault_end")
+    )
+    first = int((real["largest_harmonic"] == 1).sum())
+    return (
+        f"the real records: by the same test only {k} of the {n} CWRU 12 kHz outer-race records decay "
+        f"steadily from 1x to 5x ({ends}; 1x is the largest line in {first}/{n}); the paper quotes no "
+        "harmonic amplitudes"
+    )
+
+
+def four_variants(s: Settings, cwru_root: Path | None = None) -> Item:
     """Fig. 5 and 6: time histories and envelope spectra of the four model variants for the
-    outer-race defect at 1797 rpm, with the BPFO peak frequency of each."""
+    outer-race defect at 1797 rpm, with the BPFO peak frequency of each; beside the decay of their
+    harmonics, the same measure on the CWRU outer-race records."""
     rows, results, sess = [], {}, {}
     for races, lub in VARIANTS:
         v = f"{races}_{lub}"
@@ -470,6 +532,7 @@ def four_variants(s: Settings) -> Item:
         f"resolution {df_hz:.2g} Hz)",
         shift and spread > df_hz,
         _bpfo_shift_why(s, peaks, results),
+        "the paper's own numbers: " + _bpfo_shift_paper(),
     )
     fg = peaks["flexible_grease"]
     err = 100 * abs(fg / 91.445 - 1)
@@ -488,6 +551,8 @@ def four_variants(s: Settings) -> Item:
             else ""
         )
         + "; the paper's own 91.58 Hz is 0.15 % from 91.445 Hz, outside the 0.1 % it states",
+        f"the paper's own numbers: its peak 91.58 Hz is {100 * (91.58 / 91.445 - 1):.2f} % from its "
+        "theoretical 91.445 Hz, outside the 0.1 % it states",
     )
     dbs = d.loc["flexible_grease", [f"h{h}_db" for h in range(1, 6)]].to_numpy(dtype=float)
     visible = int(np.sum(dbs >= 12.0))
@@ -501,7 +566,12 @@ def four_variants(s: Settings) -> Item:
     )
 
     amps = d.loc["flexible_grease", [f"h{h}_amplitude_m2_s4" for h in range(1, 6)]].to_numpy(dtype=float)
-    decays = bool(np.all(np.diff(amps) < 0))
+    decays = _decays(amps)
+    real = _cwru_harmonics(cwru_root, s.duration_s) if cwru_root is not None else pd.DataFrame()
+    if real.empty:
+        it.notes.append(f"The BPFO harmonics of the CWRU outer-race records {CWRU_MISSING}.")
+    else:
+        it.tables["fig6_cwru_harmonics"] = real
     it.claim(
         "Fig. 6: the BPFO harmonics decay from 1x to 5x",
         "the characteristic frequency attenuates gradually from one to five times",
@@ -514,6 +584,7 @@ def four_variants(s: Settings) -> Item:
         else f"the lines do not fall monotonically (the largest is {int(np.argmax(amps)) + 1}x, 5x is "
         f"{amps[-1] / amps.max():.0%} of it): the short impulses (pit transit about 0.3 ms) give an envelope "
         "comb that falls off slowly",
+        "" if real.empty else _harmonics_contradicted(real),
     )
 
     def fig5(path: Path) -> None:
@@ -545,10 +616,9 @@ def four_variants(s: Settings) -> Item:
     return it
 
 
-def _bpfo_shift_why(s: Settings, peaks, results: dict) -> str:
-    """Why the four variants' BPFO peaks do not shift as in the paper's Fig. 6, from the paper's own
-    numbers (a peak above the kinematic BPFO needs a cage faster than rolling, and the cage speed
-    that the peak implies against the paper's Fig. 7 range) and the model's cage."""
+def _bpfo_shift_paper() -> str:
+    """The paper's own numbers against its Fig. 6 peaks: a peak above the kinematic BPFO needs a cage
+    faster than rolling, and the cage speed that each peak implies against the paper's Fig. 7 range."""
     z = 8  # the 6203-2RS's balls
     lo, hi = PAPER["cage_hz_range"]
     need = {k: v / z for k, v in PAPER["bpfo_peaks_hz"].items()}
@@ -561,6 +631,13 @@ def _bpfo_shift_why(s: Settings, peaks, results: dict) -> str:
         + ", ".join(outside)
         + f", outside the paper's own Fig. 7 range {lo}-{hi} Hz"
     )
+    return paper_part
+
+
+def _bpfo_shift_why(s: Settings, peaks, results: dict) -> str:
+    """Why the four variants' BPFO peaks do not shift as in the paper's Fig. 6, from the paper's own
+    numbers (:func:`_bpfo_shift_paper`) and the model's cage."""
+    paper_part = _bpfo_shift_paper()
     slip = {k: r.metadata.get("physics_v2", {}).get("cage_steady_slip", 0.0) for k, r in results.items()}
     if any(v > 0 for v in slip.values()):
         model_part = (
@@ -663,7 +740,9 @@ def speeds(s: Settings) -> Item:
         if ok
         else "RMS or MAX is not monotonic in speed; probably the entry/exit interference of the L 0.6 mm "
         "dip (docs/physics.md, Known differences): the pit transit time falls from about 0.41 ms at 1397 rpm "
-        "to 0.22 ms at 2597 rpm across the 0.31 ms period of the housing resonance",
+        "to 0.22 ms at 2597 rpm across the 0.31 ms period of the housing resonance; neither the paper (it "
+        "quotes no RMS or MAX of Fig. 10) nor the CWRU records (all at 1730-1797 rpm) can contradict "
+        "the claim",
     )
 
     def fig(loc: str, num: int) -> Callable[[Path], None]:
@@ -778,8 +857,66 @@ def angles(s: Settings, cwru_root: Path | None = None) -> Item:
 
 
 # ---- Fig. 12: radial load -----------------------------------------------------------------------
-def radial_load(s: Settings) -> Item:
-    """Fig. 12: RMS and MAX against radial load (50-200 N), inner against outer race, with linear fits."""
+def _linear(x, y) -> tuple[float, float, float]:
+    """Slope, intercept and R^2 of the least-squares straight line through (x, y)."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    slope, icpt = np.polyfit(x, y, 1)
+    pred = slope * x + icpt
+    return float(slope), float(icpt), float(1 - np.sum((y - pred) ** 2) / np.sum((y - y.mean()) ** 2))
+
+
+def _cwru_load_stats(root: Path) -> pd.DataFrame:
+    """RMS and MAX (m/s^2) of every CWRU 12 kHz inner- and outer-race record in ``root`` on the sensor
+    of its faulty bearing, with the record's motor load and speed: one row per file."""
+    from classify.features.windowing import as_si
+    from frbd_data.recordings.loaders import cwru_table, load_cwru
+
+    t = cwru_table()
+    sel = t[(t.fs_hz == 12000) & t.fault_type.isin(["inner", "outer"]) & t.fault_end.isin(["DE", "FE"])]
+    rows = []
+    for num, row in sel.iterrows():
+        p = _cwru_file(root, int(num))
+        if p is None:
+            continue
+        x = np.asarray(as_si(load_cwru(p, row.fault_end)).signal)
+        rows.append(
+            {
+                "file": f"{num}.mat",
+                "bearing_id": row.bearing_id,
+                "load_hp": row.load_hp,
+                "speed_rpm": row.rpm,
+                "rms_m_s2": _rms(x),
+                "max_m_s2": _max(x),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def _cwru_load_fits(real: pd.DataFrame) -> pd.DataFrame:
+    """Per faulty bearing recorded at all four motor loads: the Fig. 12 test (RMS and MAX increase
+    with the load and a straight line fits each with R^2 >= 0.95) against the motor load."""
+    rows = []
+    for bid, g in real.groupby("bearing_id"):
+        g = g.sort_values("load_hp")
+        if g["load_hp"].nunique() < 4:
+            continue
+        r2 = {st: _linear(g["load_hp"], g[st])[2] for st in ("rms_m_s2", "max_m_s2")}
+        inc = all(_increasing(g[st]) for st in ("rms_m_s2", "max_m_s2"))
+        rows.append(
+            {
+                "bearing_id": bid,
+                "rms_r2": r2["rms_m_s2"],
+                "max_r2": r2["max_m_s2"],
+                "increasing": inc,
+                "linear": inc and min(r2.values()) >= 0.95,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def radial_load(s: Settings, cwru_root: Path | None = None) -> Item:
+    """Fig. 12: RMS and MAX against radial load (50-200 N), inner against outer race, with linear fits;
+    beside them the CWRU records against their motor load (not a radial load: see the claim)."""
     rows = []
     for loc in ("inner", "outer"):
         for f in LOADS_N:
@@ -791,10 +928,7 @@ def radial_load(s: Settings) -> Item:
     for loc in ("inner", "outer"):
         sub = df[df.location == loc]
         for stat in ("rms_m_s2", "max_m_s2"):
-            y = sub[stat].to_numpy()
-            slope, icpt = np.polyfit(sub["load_n"], y, 1)
-            pred = slope * sub["load_n"].to_numpy() + icpt
-            r2 = 1 - np.sum((y - pred) ** 2) / np.sum((y - y.mean()) ** 2)
+            slope, icpt, r2 = _linear(sub["load_n"], sub[stat])
             fits.append(
                 {"location": loc, "statistic": stat, "slope_per_n": slope, "intercept": icpt, "r2": r2}
             )
@@ -813,6 +947,22 @@ def radial_load(s: Settings) -> Item:
         y = df[df.location == loc]["rms_m_s2"].to_numpy()
         steps.append((y[3] - y[2]) / (y[1] - y[0]))
     concave = float(np.mean(steps))
+    real = _cwru_load_stats(cwru_root) if cwru_root is not None else pd.DataFrame()
+    real_fit = _cwru_load_fits(real) if not real.empty else pd.DataFrame()
+    if real_fit.empty:
+        real_part = ""
+        it.notes.append(f"The CWRU records against their motor load {CWRU_MISSING}.")
+    else:
+        it.tables["fig12_load_cwru_files"] = real
+        it.tables["fig12_load_cwru_fit"] = real_fit
+        real_part = (
+            "; the CWRU records cannot contradict it: their load is the dynamometer's torque on the motor "
+            f"(0-3 hp, the speed falling from {real['speed_rpm'].max():.0f} to {real['speed_rpm'].min():.0f} "
+            "rpm), which leaves the radial force on the bearing (rotor weight, coupling) about the same; "
+            f"against that motor load RMS and MAX rise in {int(real_fit['increasing'].sum())} and linearly "
+            f"in {int(real_fit['linear'].sum())} of the {len(real_fit)} faulty bearings recorded at all four "
+            "loads"
+        )
     it.claim(
         "Fig. 12: RMS and MAX grow with the radial load, linearly",
         "RMS and MAX increase linearly from 50 to 200 N",
@@ -826,7 +976,8 @@ def radial_load(s: Settings) -> Item:
             if inc and r2min >= 0.95
             else f"; the rise is concave (the step 150->200 N is {concave:.0%} "
             "of the step 50->100 N in RMS on average), monotonic but not linear; probably the "
-            "Hertz law (Q ~ delta^1.5 stiffens with load) and the load zone widening over more balls"
+            "Hertz law (Q ~ delta^1.5 stiffens with load) and the load zone widening over more balls; "
+            "the paper quotes no RMS or MAX of Fig. 12" + real_part
         ),
     )
     piv = df.pivot(index="load_n", columns="location")
@@ -989,7 +1140,7 @@ def defect_size(s: Settings, cwru_root: Path | None = None) -> Item:
         )
         + " m/s^2 at L 0.4, 0.6, 0.8 mm"
     )
-    it.claim(
+    sim_claim = it.claim(
         "Fig. 13: RMS and MAX increase with the defect length (simulation)",
         "RMS and MAX increase continuously from L 0.4 to 0.6 to 0.8 mm",
         desc,
@@ -1069,7 +1220,24 @@ def defect_size(s: Settings, cwru_root: Path | None = None) -> Item:
             txt,
             ok,
             "" if ok else _real_size_why(rinc, below, len(rp)),
+            "" if ok else "the real records: " + txt,
         )
+        # the simulated trend is contradicted by the records where every location that is not
+        # monotone in the simulation is not monotone in the CWRU records either
+        failing = [loc for loc, v in inc.items() if not v]
+        if failing and not any(rinc[loc] for loc in failing):
+            sim_claim.contradicted_by = (
+                "the real records: the CWRU RMS and MAX do not increase with the fault size either ("
+                + "; ".join(
+                    f"{loc} RMS "
+                    + ", ".join(f"{v:.2f}" for v in agg[agg.location == loc]["rms_m_s2"])
+                    + " MAX "
+                    + ", ".join(f"{v:.1f}" for v in agg[agg.location == loc]["max_m_s2"])
+                    for loc in failing
+                )
+                + f" m/s^2 at 0.007, 0.014, 0.021 in, drive end, mean of 0-3 hp, {len(real)} files; the Fig. "
+                "13c,d claim); the paper quotes no RMS or MAX of Fig. 13"
+            )
         it.notes.append(
             "Real statistics: CWRU drive-end (6205-2RS) 12 kHz records, inner race and outer race at "
             "6 o'clock, the four motor loads of each size (the fan-end has only 0.007 in files)."
@@ -1409,6 +1577,7 @@ def _report(
 ) -> str:
     claims = [c for it in items for c in it.claims]
     n_ok = sum(c.holds for c in claims)
+    n_con = sum(bool(not c.holds and c.contradicted_by) for c in claims)
     lines = [
         "# frbd reproduction of Wang et al. (Machines 2025, 13, 499)",
         "",
@@ -1420,7 +1589,8 @@ def _report(
         f"CWRU data: {cwru_root if cwru_root else 'not found (real-data parts skipped)'}. "
         f"Benchmark: {benchmark_dir if benchmark_dir else 'not given'}.",
         "",
-        f"**{n_ok} of {len(claims)} claims hold.**",
+        f"**{n_ok} of {len(claims)} claims hold**; of the {len(claims) - n_ok} that do not, {n_con} are "
+        'contradicted by the paper\'s own numbers or the real records ("Contradicted by" below).',
         "",
         "| claim | paper | frbd | holds |",
         "|---|---|---|---|",
@@ -1434,6 +1604,7 @@ def _report(
             lines.append(
                 f"* **{c.claim}** — {verdict}. Paper: {c.paper}. frbd: {c.frbd}."
                 + (f" {'Why' if not c.holds else 'How judged'}: {c.why}." if c.why else "")
+                + (f" Contradicted by {c.contradicted_by}." if not c.holds and c.contradicted_by else "")
             )
         for n in it.notes:
             lines.append(f"* Note: {n}")
@@ -1480,7 +1651,8 @@ def reproduce_paper(
     -------
     dict
         ``out_dir``, ``elapsed_s``, ``quick``, ``claims`` (the list written to ``claims.json``),
-        ``files`` (every file written) and ``n_holds``.
+        ``files`` (every file written), ``n_holds`` and ``n_contradicted`` (claims that do not hold
+        and are contradicted by the paper's own numbers or the real records).
 
     Raises
     ------
@@ -1509,10 +1681,10 @@ def reproduce_paper(
     steps: list[tuple[str, Callable[[], Item]]] = [
         ("Table 3", lambda: table3(s)),
         ("Fig. 7 cage speed", lambda: cage_speed(s)),
-        ("Fig. 5/6 four variants", lambda: four_variants(s)),
+        ("Fig. 5/6 four variants", lambda: four_variants(s, root)),
         ("Fig. 9/10 speeds", lambda: speeds(s)),
         ("Fig. 11 defect position", lambda: angles(s, root)),
-        ("Fig. 12 radial load", lambda: radial_load(s)),
+        ("Fig. 12 radial load", lambda: radial_load(s, root)),
         ("Fig. 13 defect size", lambda: defect_size(s, root)),
         ("Table 4 CWRU peaks", lambda: table4(s, root)),
         ("Sec. 3.3 diagnosis comparison", lambda: diagnosis_comparison(bdir)),
@@ -1553,4 +1725,5 @@ def reproduce_paper(
         "claims": claims,
         "files": files,
         "n_holds": sum(c["holds"] for c in claims),
+        "n_contradicted": sum(bool(not c["holds"] and c["contradicted_by"]) for c in claims),
     }
