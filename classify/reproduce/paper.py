@@ -20,7 +20,8 @@ refined by a parabola through the log amplitudes of the bin and its neighbours.
 
 ``quick=True`` runs the same code on 1 s signals with one seed (the full run: 4 s, three seeds
 for the RMS/MAX statistics). The CWRU parts (real statistics of Fig. 13, Table 4, the real panel
-of Fig. 11) are skipped with a note when the CWRU folder is absent; the diagnosis comparison of
+of Fig. 11, the BPFO harmonics of the outer-race records beside Fig. 6, RMS/MAX against the motor
+load beside Fig. 12) are skipped with a note when the CWRU folder is absent; the diagnosis comparison of
 Sec. 3.3 reads the ``results.json`` of an existing ``frbd benchmark`` report folder.
 """
 
