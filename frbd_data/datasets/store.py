@@ -149,6 +149,7 @@ def git_revision() -> str | None:
 _CODE = (
     "bearings.py",
     "physics/_kernels.py",
+    "physics/_kernels_v2.py",
     "physics/contact.py",
     "physics/defects.py",
     "physics/simulator.py",
