@@ -1076,6 +1076,45 @@ def physics_overrides(physics: str) -> dict[str, Any]:
     }
 
 
+def _score_sim_model(
+    run: _Runner,
+    name: str,
+    real: Sequence[Recording],
+    target: str,
+    seed: int,
+    models_dir: Path | None,
+    training: dict,
+    n_train: int,
+    scenario: str,
+    model: Any,
+    fit_s: float,
+    **extra: Any,
+) -> None:
+    """One sim->real result: save the model file (when ``models_dir``; the first seed's), evaluate
+    the model on the target's recordings and add the row."""
+    from classify.models.classifiers import model_suffix, save_model
+
+    if models_dir is not None and not isinstance(model, str):
+        save_model(
+            model,
+            models_dir / f"{scenario}_{target}_{name}{model_suffix(model)}",
+            overwrite=True,
+            training=training,
+        )
+    ev = run.evaluate(model, real)
+    run.add(
+        scenario,
+        name,
+        ev,
+        target=target,
+        seed=seed,
+        n_train_windows=n_train,
+        fit_s=fit_s,
+        test_s=ev.wall_time_s,
+        **extra,
+    )
+
+
 def _available(cfg: BenchmarkConfig, only: Sequence[str] | None, notes: list[str]) -> list[str]:
     names = list(cfg.classifiers)
     if only is not None:
@@ -1263,7 +1302,6 @@ def _execute(
     )
     models_dir = report_dir / "models"
     models_dir.mkdir(exist_ok=True)
-    from classify.models.classifiers import model_suffix, save_model
 
     da_names = [n for n in names if cfg.da.enabled and n in cfg.da.classifiers]
     if da_names:
@@ -1305,54 +1343,22 @@ def _execute(
                 for n in names:
                     bar.set_postfix_str(n)
                     training = {"dataset": str(path), "window_s": cfg.window_s, "target": tname, "seed": seed}
-                    t1 = time.perf_counter()
-                    if n == "rules":
-                        clf: Any = "rules"
-                        fit_s = 0.0
-                    else:
-                        clf = run.make(n, seed).fit(sim_w)
-                        fit_s = time.perf_counter() - t1
-                        if seed == seeds[0]:
-                            save_model(
-                                clf,
-                                models_dir / f"sim_to_real_{tname}_{n}{model_suffix(clf)}",
-                                overwrite=True,
-                                training=training,
-                            )
-                    ev = run.evaluate(clf, real)
                     n_train = 0 if n == "rules" else len(sim_w)
-                    run.add(
-                        "sim_to_real",
-                        n,
-                        ev,
-                        target=tname,
-                        seed=seed,
-                        n_train_windows=n_train,
-                        fit_s=fit_s,
-                        test_s=ev.wall_time_s,
-                    )
+                    first = models_dir if seed == seeds[0] else None
+                    ctx = (run, n, real, tname, seed, first, training, n_train)
+                    t1 = time.perf_counter()
+                    clf: Any = "rules" if n == "rules" else run.make(n, seed).fit(sim_w)
+                    fit_s = time.perf_counter() - t1 if n != "rules" else 0.0
+                    _score_sim_model(*ctx, "sim_to_real", clf, fit_s)
                     if n in da_names:
                         t1 = time.perf_counter()
                         ada = clf.adapted(real_w)
-                        adapt_s = time.perf_counter() - t1
-                        if seed == seeds[0]:
-                            save_model(
-                                ada,
-                                models_dir / f"sim_to_real_da_{tname}_{n}{model_suffix(ada)}",
-                                overwrite=True,
-                                training=training,
-                            )
-                        ev = run.evaluate(ada, real)
-                        run.add(
+                        _score_sim_model(
+                            *ctx,
                             "sim_to_real_da",
-                            n,
-                            ev,
-                            target=tname,
-                            seed=seed,
-                            n_train_windows=n_train,
+                            ada,
+                            fit_s + time.perf_counter() - t1,
                             n_target_windows_unlabelled=len(real_w),
-                            fit_s=fit_s + adapt_s,
-                            test_s=ev.wall_time_s,
                         )
                     if n in coral_names:
                         t1 = time.perf_counter()
@@ -1362,25 +1368,12 @@ def _execute(
                             .fit(sim_w, target=unlabelled(real_w))
                             .adapted(unlabelled(real_w))
                         )
-                        cor_s = time.perf_counter() - t1
-                        if seed == seeds[0]:
-                            save_model(
-                                cor,
-                                models_dir / f"sim_to_real_da_coral_{tname}_{n}{model_suffix(cor)}",
-                                overwrite=True,
-                                training=training,
-                            )
-                        ev = run.evaluate(cor, real)
-                        run.add(
+                        _score_sim_model(
+                            *ctx,
                             "sim_to_real_da_coral",
-                            n,
-                            ev,
-                            target=tname,
-                            seed=seed,
-                            n_train_windows=n_train,
+                            cor,
+                            time.perf_counter() - t1,
                             n_target_windows_unlabelled=len(real_w),
-                            fit_s=cor_s,
-                            test_s=ev.wall_time_s,
                         )
                     for snr, recs in noisy.items():
                         if n == "rules" and snr in rules_noisy:
