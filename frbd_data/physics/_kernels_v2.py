@@ -125,6 +125,23 @@ def _quasi_static_split(f, fc, s_i):
     return q_i, f + (1.0 - s_i) * fc
 
 
+@njit(cache=True, error_model="numpy", fastmath=_FASTMATH, inline="always")
+def _add_ball_forces(gen, f_o, f_i, cj, sj, cn, sn, i_outer, n_outer, i_inner, n_inner):
+    """Add one ball's contact forces (N) to the generalised forces ``gen``: ``f_o`` pushes the
+    housing (x, y) and the outer ring's modes outwards at the ball's angle (cos, sin) = (cj, sj),
+    ``f_i`` pulls the inner ring's modes; ``cn``, ``sn`` hold cos(n psi), sin(n psi)."""
+    gen[0] += f_o * cj
+    gen[1] += f_o * sj
+    for n in range(2, n_outer + 1):
+        io = i_outer + 2 * (n - 2)
+        gen[io] += f_o * cn[n]
+        gen[io + 1] += f_o * sn[n]
+    for n in range(2, n_inner + 1):
+        ii = i_inner + 2 * (n - 2)
+        gen[ii] -= f_i * cn[n]
+        gen[ii + 1] -= f_i * sn[n]
+
+
 @njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
 def _outer_raceway(c, s, qc, vp, i_outer, n_outer):
     """Radial displacement (m) and velocity (m/s) of the outer raceway at the angle (c, s) = (cos,
@@ -600,16 +617,7 @@ def integrate_v2(
                 q_sum += q_i
                 fx -= q_i * cj
                 fy -= q_i * sj
-                gen[0] += q_o * cj
-                gen[1] += q_o * sj
-                for n in range(2, n_outer + 1):
-                    io = i_outer + 2 * (n - 2)
-                    gen[io] += q_o * cn[n]
-                    gen[io + 1] += q_o * sn[n]
-                for n in range(2, n_inner + 1):
-                    ii = i_inner + 2 * (n - 2)
-                    gen[ii] -= q_i * cn[n]
-                    gen[ii + 1] -= q_i * sn[n]
+                _add_ball_forces(gen, q_o, q_i, cj, sj, cn, sn, i_outer, n_outer, i_inner, n_inner)
                 continue
             if delta <= 0.0:
                 continue
@@ -625,16 +633,7 @@ def integrate_v2(
             fr = f * ratio
             fx -= fr * cj
             fy -= fr * sj
-            gen[0] += fr * cj
-            gen[1] += fr * sj
-            for n in range(2, n_outer + 1):
-                io = i_outer + 2 * (n - 2)
-                gen[io] += fr * cn[n]
-                gen[io + 1] += fr * sn[n]
-            for n in range(2, n_inner + 1):
-                ii = i_inner + 2 * (n - 2)
-                gen[ii] -= fr * cn[n]
-                gen[ii + 1] -= fr * sn[n]
+            _add_ball_forces(gen, fr, fr, cj, sj, cn, sn, i_outer, n_outer, i_inner, n_inner)
         if bm:
             gen[0] += fc * unl_c
             gen[1] += fc * unl_s
