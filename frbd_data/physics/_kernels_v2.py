@@ -126,6 +126,26 @@ def _quasi_static_split(f, fc, s_i):
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FASTMATH, inline="always")
+def _defect_axis(d, typ, def_cos, def_sin, ct, st, cphi, sphi, def_phase, k0, wk):
+    """(cos, sin) of defect ``d``'s direction: an outer-race defect's fixed angle, an inner-race
+    defect's turned with the shaft (ct, st), a ball defect's turned with its ball's spin (cphi,
+    sphi) plus its spin-slip phase at the slip-table row k0 + wk (only its cosine is exact)."""
+    if typ == OUTER or typ == INNER:
+        cd = def_cos[d]
+        sd = def_sin[d]
+        if typ == INNER:
+            cd = def_cos[d] * ct - def_sin[d] * st
+            sd = def_sin[d] * ct + def_cos[d] * st
+        return cd, sd
+    cd = def_cos[d] * cphi - def_sin[d] * sphi
+    sd = def_sin[d] * cphi + def_cos[d] * sphi
+    dp = def_phase[k0, d] + (def_phase[k0 + 1, d] - def_phase[k0, d]) * wk
+    if dp != 0.0:
+        cd = cd * math.cos(dp) - sd * math.sin(dp)
+    return cd, sd
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FASTMATH, inline="always")
 def _add_ball_forces(gen, f_o, f_i, cj, sj, cn, sn, i_outer, n_outer, i_inner, n_inner):
     """Add one ball's contact forces (N) to the generalised forces ``gen``: ``f_o`` pushes the
     housing (x, y) and the outer ring's modes outwards at the ball's angle (cos, sin) = (cj, sj),
@@ -696,24 +716,14 @@ def integrate_v2(
         refine = False
         for d in range(n_def if any_window and not bm else 0):
             typ = def_type[d]
+            cd, sd = _defect_axis(d, typ, def_cos, def_sin, ct, st, cphi, sphi, def_phase, k0, wk)
             if typ == OUTER or typ == INNER:
-                cd = def_cos[d]
-                sd = def_sin[d]
-                if typ == INNER:
-                    cd = def_cos[d] * ct - def_sin[d] * st
-                    sd = def_sin[d] * ct + def_cos[d] * st
                 for j in range(nb):
                     if cos_b[j] * cd + sin_b[j] * sd > def_refcos[d]:
                         refine = True
                         break
-            else:
-                cd = def_cos[d] * cphi - def_sin[d] * sphi
-                sd = def_sin[d] * cphi + def_cos[d] * sphi
-                dp = def_phase[k0, d] + (def_phase[k0 + 1, d] - def_phase[k0, d]) * wk
-                if dp != 0.0:
-                    cd = cd * math.cos(dp) - sd * math.sin(dp)
-                if abs(cd) > def_refcos[d]:
-                    refine = True
+            elif abs(cd) > def_refcos[d]:
+                refine = True
             if refine:
                 break
         if bm and any_window:
@@ -723,23 +733,13 @@ def integrate_v2(
                 in_win[j] = False
             for d in range(n_def):
                 typ = def_type[d]
+                cd, sd = _defect_axis(d, typ, def_cos, def_sin, ct, st, cphi, sphi, def_phase, k0, wk)
                 if typ == OUTER or typ == INNER:
-                    cd = def_cos[d]
-                    sd = def_sin[d]
-                    if typ == INNER:
-                        cd = def_cos[d] * ct - def_sin[d] * st
-                        sd = def_sin[d] * ct + def_cos[d] * st
                     for j in range(nb):
                         if cos_b[j] * cd + sin_b[j] * sd > def_refcos[d]:
                             in_win[j] = True
-                else:
-                    cd = def_cos[d] * cphi - def_sin[d] * sphi
-                    sd = def_sin[d] * cphi + def_cos[d] * sphi
-                    dp = def_phase[k0, d] + (def_phase[k0 + 1, d] - def_phase[k0, d]) * wk
-                    if dp != 0.0:
-                        cd = cd * math.cos(dp) - sd * math.sin(dp)
-                    if abs(cd) > def_refcos[d] and 0 <= def_ball[d] < nb:
-                        in_win[def_ball[d]] = True
+                elif abs(cd) > def_refcos[d] and 0 <= def_ball[d] < nb:
+                    in_win[def_ball[d]] = True
             for j in range(nb):
                 inwin = in_win[j]
                 if inwin and not dyn[j] and clear[j]:
