@@ -655,12 +655,9 @@ def integrate_v2(
             fy -= fr * sj
             _add_ball_forces(gen, fr, fr, cj, sj, cn, sn, i_outer, n_outer, i_inner, n_inner)
         if bm:
-            gen[0] += fc * unl_c
-            gen[1] += fc * unl_s
-            for n in range(2, n_outer + 1):
-                io = i_outer + 2 * (n - 2)
-                gen[io] += fc * fcm_c[n]
-                gen[io + 1] += fc * fcm_s[n]
+            # the balls clear of the inner race: the centrifugal force fc on the outer race at the
+            # summed angles (no inner-race force: its mode count 0)
+            _add_ball_forces(gen, fc, 0.0, unl_c, unl_s, fcm_c, fcm_s, i_outer, n_outer, i_inner, 0)
         # ---- the cage: traction of the loaded balls against the drag (implicit in omega) ----
         if cage_dyn != 0 and (step > 0 or sub > 0):
             w_kin = cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
