@@ -148,7 +148,6 @@ def integrate(
     cos_b = np.zeros(nb)
     sin_b = np.zeros(nb)
     u_b = np.zeros(nb)
-    rate = np.zeros(nb)
     ball_force = np.zeros(nb)
     n_max = max(n_outer, n_inner, 1)
     cn = np.zeros(n_max + 1)
@@ -195,7 +194,7 @@ def integrate(
     inv_ms = 1.0 / m_shaft
     h = 0.5 * dt_s
     ir = 0
-    cage = 0.0
+    rec_left = rec_every  # steps to the next record (a counter, not step % rec_every)
     for step in range(n_steps + 1):
         if step > 0:
             # half kick, then the exact linear drift; qc: corrected positions seen by the contacts
@@ -206,12 +205,15 @@ def integrate(
             for i in range(n_lin):
                 v_prev[i] = v[i]
                 qi = q[i]
-                vi = v[i] + h * gen[i] * lin_minv[i]
-                q[i] = lin_phi[i, 0] * qi + lin_phi[i, 1] * vi
-                v[i] = lin_phi[i, 2] * qi + lin_phi[i, 3] * vi
-                qc[i] = lin_corr[i] * q[i]
+                kick = h * gen[i] * lin_minv[i]
+                vi = v[i] + kick
+                qn = lin_phi[i, 0] * qi + lin_phi[i, 1] * vi
+                vn = lin_phi[i, 2] * qi + lin_phi[i, 3] * vi
+                q[i] = qn
+                v[i] = vn
+                qc[i] = lin_corr[i] * qn
                 # velocity at the end of the step, predicted with the last force (for damping)
-                vp[i] = v[i] + h * gen[i] * lin_minv[i]
+                vp[i] = vn + kick
             vpx = vxs + h * (fx + fx_shaft) * inv_ms
             vpy = vys + h * (fy + fy_shaft) * inv_ms
         t = step * dt_s
@@ -260,13 +262,13 @@ def integrate(
         dvy = vpy - vp[1]
         fx = 0.0
         fy = 0.0
-        mean_rate = 0.0
+        gh0 = 0.0  # the housing's generalised forces, gen[0] and gen[1], in registers
+        gh1 = 0.0
         # ball angles and rigid-body approach: a branch-free loop the compiler vectorises
         for j in range(nb):
             s0 = slip[k0, j]
             s1 = slip[k0 + 1, j]
             eps = s0 + (s1 - s0) * wk
-            rate[j] = s1 - s0
             cb = cc * beta_cos[j] - sc * beta_sin[j]
             sb = sc * beta_cos[j] + cc * beta_sin[j]
             e2 = eps * eps
@@ -279,8 +281,6 @@ def integrate(
             u_b[j] = dxs * cja + dys * sja
             ball_force[j] = 0.0
         for j in range(nb):
-            mean_rate += rate[j]
-        for j in range(nb):
             cj = cos_b[j]
             sj = sin_b[j]
             u = u_b[j]
@@ -288,15 +288,20 @@ def integrate(
             if rb <= 0.0 or rb * rb + axial_m * axial_m <= a0_m * a0_m:
                 continue  # out of contact whatever the ring modes and defects do
             du = dvx * cj + dvy * sj
-            cn[1] = cj
-            sn[1] = sj
-            for n in range(2, n_max + 1):
-                cn[n] = cn[n - 1] * cj - sn[n - 1] * sj
-                sn[n] = sn[n - 1] * cj + cn[n - 1] * sj
+            # cos(n psi), sin(n psi) by recurrence (in registers, kept for the force loops below)
+            ck = cj
+            sk = sj
             for n in range(2, n_outer + 1):
+                ck, sk = ck * cj - sk * sj, sk * cj + ck * sj
+                cn[n] = ck
+                sn[n] = sk
                 io = i_outer + 2 * (n - 2)
-                u -= qc[io] * cn[n] + qc[io + 1] * sn[n]
-                du -= vp[io] * cn[n] + vp[io + 1] * sn[n]
+                u -= qc[io] * ck + qc[io + 1] * sk
+                du -= vp[io] * ck + vp[io + 1] * sk
+            for n in range(n_outer + 1, n_inner + 1):
+                ck, sk = ck * cj - sk * sj, sk * cj + ck * sj
+                cn[n] = ck
+                sn[n] = sk
             for n in range(2, n_inner + 1):
                 ii = i_inner + 2 * (n - 2)
                 u += qc[ii] * cn[n] + qc[ii + 1] * sn[n]
@@ -359,8 +364,8 @@ def integrate(
             fr = f * ratio
             fx -= fr * cj
             fy -= fr * sj
-            gen[0] += fr * cj
-            gen[1] += fr * sj
+            gh0 += fr * cj
+            gh1 += fr * sj
             for n in range(2, n_outer + 1):
                 io = i_outer + 2 * (n - 2)
                 gen[io] += fr * cn[n]
@@ -369,7 +374,8 @@ def integrate(
                 ii = i_inner + 2 * (n - 2)
                 gen[ii] -= fr * cn[n]
                 gen[ii + 1] -= fr * sn[n]
-        cage = cage_ratio * shaft_speed(t, omega_rad_s, ramp_s) + mean_rate * inv_slip_dt / nb
+        gen[0] = gh0
+        gen[1] = gh1
         # ---- end of contact forces ------------------------------------------------------
         if step == 0:
             continue
@@ -380,10 +386,16 @@ def integrate(
             v[i] += h * gen[i] * lin_minv[i]
             a_sens += sens_w[i] * (v[i] - v_prev[i]) * inv_dt
         acc[step - 1] = a_sens
-        if step % rec_every == 0 and ir < n_rec:
+        rec_left -= 1
+        if rec_left == 0 and ir < n_rec:
+            rec_left = rec_every
+            # cage speed: the kinematic speed plus the mean slip rate of the balls (only recorded)
+            mean_rate = 0.0
+            for j in range(nb):
+                mean_rate += slip[k0 + 1, j] - slip[k0, j]
             for j in range(nb):
                 rec_force[ir, j] = ball_force[j]
-            rec_cage[ir] = cage
+            rec_cage[ir] = cage_ratio * shaft_speed(t, omega_rad_s, ramp_s) + mean_rate * inv_slip_dt / nb
             rec_shaft[ir, 0] = xs
             rec_shaft[ir, 1] = ys
             ir += 1

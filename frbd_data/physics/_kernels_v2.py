@@ -280,7 +280,6 @@ def integrate_v2(
     cos_b = np.zeros(nb)
     sin_b = np.zeros(nb)
     u_b = np.zeros(nb)
-    rate = np.zeros(nb)
     ball_force = np.zeros(nb)
     # balls with mass: radial position (m, outward from the pitch circle), velocity and net force of
     # the dynamic balls; the quasi-static state of the others
@@ -353,9 +352,11 @@ def integrate_v2(
     vpy = 0.0
     fx = 0.0
     fy = 0.0
+    ux = 0.0  # the force on the shaft (N) at the last evaluation
+    uy = 0.0
     q_sum = 0.0
-    mean_rate = 0.0
     ir = 0
+    rec_left = rec_every  # coarse steps to the next record
     n_refined = 0
     any_window = False
     for d in range(n_def):
@@ -375,17 +376,7 @@ def integrate_v2(
     # the loop visits t = 0 (forces only), then every (sub)step; a coarse step ends when sub == nsub_cur
     while True:
         if step > 0 or sub > 0:
-            # ---- half kick, exact linear drift ----------------------------------------
-            ux = fx + fx_shaft
-            uy = fy + fy_shaft
-            if need_shaft:
-                sc2 = shaft_speed(t, omega_rad_s, ramp_s) / omega_rad_s
-                amp = unb_n * sc2 * sc2 * (t / unb_ramp_s if t < unb_ramp_s else 1.0)
-                ux += amp * (ct * cu - st * su)
-                uy += amp * (st * cu + ct * su)
-            if k_support != 0.0:
-                ux -= k_support * (xs - x0) + c_support * vpx
-                uy -= k_support * (ys - y0) + c_support * vpy
+            # ---- half kick (the shaft's force at t, as in the last half kick), exact linear drift
             vxs += h * ux * inv_ms
             vys += h * uy * inv_ms
             xs += dtk * vxs
@@ -483,7 +474,6 @@ def integrate_v2(
         dvy = vpy + evy - vp[1]
         fx = 0.0
         fy = 0.0
-        mean_rate = 0.0
         q_sum = 0.0
         k_dyn = 0.0
         if bm:
@@ -498,7 +488,6 @@ def integrate_v2(
             s0 = slip[k0, j]
             s1 = slip[k0 + 1, j]
             eps = s0 + (s1 - s0) * wk
-            rate[j] = s1 - s0
             cb = cc * beta_cos[j] - sc * beta_sin[j]
             sb = sc * beta_cos[j] + cc * beta_sin[j]
             e2 = eps * eps
@@ -510,8 +499,6 @@ def integrate_v2(
             sin_b[j] = sja
             u_b[j] = dxs * cja + dys * sja
             ball_force[j] = 0.0
-        for j in range(nb):
-            mean_rate += rate[j]
         for j in range(nb):
             cj = cos_b[j]
             sj = sin_b[j]
@@ -536,19 +523,24 @@ def integrate_v2(
             du = dvx * cj + dvy * sj
             uom = 0.0
             vom = 0.0
-            cn[1] = cj
-            sn[1] = sj
-            for n in range(2, n_max + 1):
-                cn[n] = cn[n - 1] * cj - sn[n - 1] * sj
-                sn[n] = sn[n - 1] * cj + cn[n - 1] * sj
+            # cos(n psi), sin(n psi) by recurrence (in registers, kept for the force loops below)
+            ck = cj
+            sk = sj
             for n in range(2, n_outer + 1):
+                ck, sk = ck * cj - sk * sj, sk * cj + ck * sj
+                cn[n] = ck
+                sn[n] = sk
                 io = i_outer + 2 * (n - 2)
-                wq = qc[io] * cn[n] + qc[io + 1] * sn[n]
-                wv = vp[io] * cn[n] + vp[io + 1] * sn[n]
+                wq = qc[io] * ck + qc[io + 1] * sk
+                wv = vp[io] * ck + vp[io + 1] * sk
                 u -= wq
                 du -= wv
                 uom += wq  # the outer ring's own displacement at the ball (balls with mass)
                 vom += wv
+            for n in range(n_outer + 1, n_inner + 1):
+                ck, sk = ck * cj - sk * sj, sk * cj + ck * sj
+                cn[n] = ck
+                sn[n] = sk
             for n in range(2, n_inner + 1):
                 ii = i_inner + 2 * (n - 2)
                 u += qc[ii] * cn[n] + qc[ii + 1] * sn[n]
@@ -669,18 +661,19 @@ def integrate_v2(
                 w_c += dtk * torque / (cage_inertia + dtk * dtdw)
             else:
                 w_c = 0.0
+        # ---- the force on the shaft at t (also that of the next step's first half kick) ------
+        ux = fx + fx_shaft
+        uy = fy + fy_shaft
+        if need_shaft:
+            sc2 = shaft_speed(t, omega_rad_s, ramp_s) / omega_rad_s
+            amp = unb_n * sc2 * sc2 * (t / unb_ramp_s if t < unb_ramp_s else 1.0)
+            ux += amp * (ct * cu - st * su)
+            uy += amp * (st * cu + ct * su)
+        if k_support != 0.0:
+            ux -= k_support * (xs - x0) + c_support * vpx
+            uy -= k_support * (ys - y0) + c_support * vpy
         # ---- second half kick; end of a coarse step: record --------------------------------
         if step > 0 or sub > 0:
-            ux = fx + fx_shaft
-            uy = fy + fy_shaft
-            if need_shaft:
-                sc2 = shaft_speed(t, omega_rad_s, ramp_s) / omega_rad_s
-                amp = unb_n * sc2 * sc2 * (t / unb_ramp_s if t < unb_ramp_s else 1.0)
-                ux += amp * (ct * cu - st * su)
-                uy += amp * (st * cu + ct * su)
-            if k_support != 0.0:
-                ux -= k_support * (xs - x0) + c_support * vpx
-                uy -= k_support * (ys - y0) + c_support * vpy
             vxs += h * ux * inv_ms
             vys += h * uy * inv_ms
             for i in range(n_lin):
@@ -697,7 +690,12 @@ def integrate_v2(
                 a_sens += sens_w[i] * (v[i] - v_start[i]) * inv_dt
             acc[step] = a_sens
             step += 1
-            if step % rec_every == 0 and ir < n_rec:
+            rec_left -= 1
+            if rec_left == 0 and ir < n_rec:
+                rec_left = rec_every
+                mean_rate = 0.0  # the balls' mean slip rate at the last evaluation
+                for j in range(nb):
+                    mean_rate += slip[k0 + 1, j] - slip[k0, j]
                 for j in range(nb):
                     rec_force[ir, j] = ball_force[j]
                 w_rec = w_c if cage_dyn != 0 else cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
@@ -715,10 +713,11 @@ def integrate_v2(
             typ = def_type[d]
             cd, sd = _defect_axis(d, typ, def_cos, def_sin, ct, st, cphi, sphi, def_phase, k0, wk)
             if typ == OUTER or typ == INNER:
+                near = -2.0  # the largest cosine of a ball's angle to the defect
                 for j in range(nb):
-                    if cos_b[j] * cd + sin_b[j] * sd > def_refcos[d]:
-                        refine = True
-                        break
+                    near = max(near, cos_b[j] * cd + sin_b[j] * sd)
+                if near > def_refcos[d]:
+                    refine = True
             elif abs(cd) > def_refcos[d]:
                 refine = True
             if refine:

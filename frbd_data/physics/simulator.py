@@ -38,6 +38,7 @@ fault-peak amplitude by well under 2 % (tests/test_simulator.py), and
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import asdict, dataclass, field, replace
 
@@ -486,6 +487,15 @@ def _film_tables(bearing, qs: contact.QuasiStatic, op: Operating, opts: ModelOpt
     return kappa, film, cehl, {"angle_deg": np.degrees(psi), "inner_m": hs[0], "outer_m": hs[1]}
 
 
+@functools.lru_cache(maxsize=64)
+def _quasi_static(bearing: Bearing, radial_load_n: float, axial_load_n: float) -> contact.QuasiStatic:
+    """:func:`contact.quasi_static`, solved once per bearing and load (its arrays read-only)."""
+    qs = contact.quasi_static(bearing, radial_load_n, axial_load_n)
+    for a in (qs.ball_angle_rad, qs.ball_load_n, qs.ball_deflection_m, qs.contact_angle_rad):
+        a.setflags(write=False)
+    return qs
+
+
 def _slip_knots(rng, n_balls, slip, n_knots):
     sigma = slip * 2.0 * math.pi / n_balls
     if sigma == 0:
@@ -494,7 +504,8 @@ def _slip_knots(rng, n_balls, slip, n_knots):
 
 
 def _transfer_sos(sensor: Sensor, f_int: float, compensate: bool = False):
-    """Second-order sections of the transfer path at the integration rate (bilinear, prewarped).
+    """Second-order sections of the transfer path at the integration rate (bilinear, prewarped),
+    a tuple of (b, a) pairs of read-only arrays, designed once per set of parameters.
 
     ``compensate`` (the multirate v2 kernel, which records at the coarse rate, 6x the output rate
     by default): the exact zero-order-hold discretisation of each resonance instead (the sensor
@@ -502,8 +513,17 @@ def _transfer_sos(sensor: Sensor, f_int: float, compensate: bool = False):
     sinc(f / f_int) at the resonance undone. At 6x the bilinear map narrows a 3 kHz resonance
     and with the boxcar loses about 1.2 % of an impulsive signal's RMS against the analog path,
     this about 0.1 % (docs/physics.md)."""
+    s = sensor
+    return _transfer_sections(
+        tuple(s.resonances_hz), tuple(s.damping_ratios), tuple(s.weights), f_int, bool(compensate)
+    )
+
+
+@functools.lru_cache(maxsize=64)
+def _transfer_sections(resonances_hz, damping_ratios, weights, f_int, compensate):
+    """The design of :func:`_transfer_sos` (cached: it depends only on these parameters)."""
     sections = []
-    for f, z, w in zip(sensor.resonances_hz, sensor.damping_ratios, sensor.weights, strict=True):
+    for f, z, w in zip(resonances_hz, damping_ratios, weights, strict=True):
         if compensate:
             wn = 2.0 * math.pi * f
             g = w / float(np.sinc(f / f_int))
@@ -515,7 +535,10 @@ def _transfer_sos(sensor: Sensor, f_int: float, compensate: bool = False):
         wn = 2.0 * f_int * math.tan(math.pi * f / f_int)  # prewarped: exact at the resonance
         b, a = scipy.signal.bilinear([2 * z * wn * w, wn * wn * w], [1.0, 2 * z * wn, wn * wn], fs=f_int)
         sections.append((b, a))
-    return sections
+    for b, a in sections:
+        b.setflags(write=False)
+        a.setflags(write=False)
+    return tuple(sections)
 
 
 def noise_shape_perturbation_db(sensor: Sensor, f_hz) -> np.ndarray:
@@ -554,12 +577,32 @@ def _noise(rng, sensor: Sensor, n: int, fs_hz: float) -> np.ndarray:
 
 
 def _apply_transfer(signal, sections):
+    """The sum of the sections' responses to ``signal`` (0.0 + the first one, as a sum from zeros)."""
     if not sections:
         return signal
-    out = np.zeros_like(signal)
+    out = None
     for b, a in sections:
-        out += scipy.signal.lfilter(b, a, signal)
+        y = scipy.signal.lfilter(b, a, signal)
+        if out is None:
+            out = np.add(y, 0.0, out=y)  # 0.0 + y: -0.0 becomes +0.0, as in a sum started at zeros
+        else:
+            out += y
     return out
+
+
+@functools.lru_cache(maxsize=16)
+def _decimation_taps(m: int) -> np.ndarray:
+    """The anti-alias FIR filter :func:`scipy.signal.resample_poly` designs for (up, down) = (1, m)
+    (its default Kaiser window, beta 5), designed once per m and passed to it as its ``window``."""
+    h = scipy.signal.firwin(2 * 10 * m + 1, 1.0 / m, window=("kaiser", 5.0))
+    h = np.asarray(h, dtype=np.float64)
+    h.setflags(write=False)
+    return h
+
+
+def _decimate(sig: np.ndarray, m: int) -> np.ndarray:
+    """``scipy.signal.resample_poly(sig, 1, m)`` with the filter design cached (same output)."""
+    return scipy.signal.resample_poly(sig, 1, m, window=_decimation_taps(m)) if m > 1 else sig
 
 
 def _linear_dofs(b: Bearing, rig: Rig, opts: ModelOptions) -> dict:
@@ -983,7 +1026,7 @@ def simulate(
     total_radial = op.load_n + (rig.shaft_mass_kg * G if op.gravity else 0.0)
     if total_radial <= 0 and op.axial_load_n <= 0:
         raise FrbdError("the bearing carries no load: give load_n > 0, axial_load_n > 0 or gravity")
-    qs = contact.quasi_static(b, total_radial, op.axial_load_n)
+    qs = _quasi_static(b, total_radial, op.axial_load_n)
     bs = contact.ball_stiffness(b)
     omega = 2 * math.pi * op.speed_rpm / 60.0
     orders = b.fault_orders()
@@ -1093,7 +1136,7 @@ def simulate(
     if not np.all(np.isfinite(acc)):
         raise FrbdError("the integration diverged (non-finite acceleration); reduce dt_s or check parameters")
     sig = _apply_transfer(acc, _transfer_sos(sensor, f_int, compensate=bool(v2_info) and opts.multirate))
-    sig = scipy.signal.resample_poly(sig, 1, m) if m > 1 else sig
+    sig = _decimate(sig, m)
     i0 = int(round(opts.settle_s * fs_hz))
     n_out = int(round(duration_s * fs_hz))
     sig = sig[i0 : i0 + n_out]
