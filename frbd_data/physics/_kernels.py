@@ -149,6 +149,7 @@ def integrate(
     sin_b = np.zeros(nb)
     u_b = np.zeros(nb)
     ball_force = np.zeros(nb)
+    a_axial = np.zeros(nb)  # (written only to keep the axial geometry behind a branch)
     n_max = max(n_outer, n_inner, 1)
     cn = np.zeros(n_max + 1)
     sn = np.zeros(n_max + 1)
@@ -351,6 +352,7 @@ def integrate(
             else:
                 a = math.sqrt(r * r + axial_m * axial_m)
                 ratio = r / a
+                a_axial[j] = a  # a store keeps this a branch: not computed and discarded when radial
             delta = a - a0_m
             if delta <= 0.0:
                 continue

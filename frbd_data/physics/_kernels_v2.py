@@ -281,6 +281,7 @@ def integrate_v2(
     sin_b = np.zeros(nb)
     u_b = np.zeros(nb)
     ball_force = np.zeros(nb)
+    a_axial = np.zeros(nb)  # (written only to keep the axial geometry behind a branch)
     # balls with mass: radial position (m, outward from the pitch circle), velocity and net force of
     # the dynamic balls; the quasi-static state of the others
     bm = ball_dyn != 0
@@ -592,6 +593,7 @@ def integrate_v2(
             else:
                 a = math.sqrt(r * r + axial_m * axial_m)
                 ratio = r / a
+                a_axial[j] = a  # a store keeps this a branch: not computed and discarded when radial
             delta = a - a0_m
             if bm:
                 clear[j] = False
