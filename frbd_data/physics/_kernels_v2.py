@@ -125,21 +125,19 @@ def _quasi_static_split(f, fc, s_i):
     return q_i, f + (1.0 - s_i) * fc
 
 
-@njit(cache=True, error_model="numpy", fastmath=_FASTMATH, inline="always")
-def _defect_axis(d, typ, def_cos, def_sin, ct, st, cphi, sphi, def_phase, k0, wk):
-    """(cos, sin) of defect ``d``'s direction: an outer-race defect's fixed angle, an inner-race
-    defect's turned with the shaft (ct, st), a ball defect's turned with its ball's spin (cphi,
-    sphi) plus its spin-slip phase at the slip-table row k0 + wk (only its cosine is exact)."""
-    if typ == OUTER or typ == INNER:
-        cd = def_cos[d]
-        sd = def_sin[d]
-        if typ == INNER:
-            cd = def_cos[d] * ct - def_sin[d] * st
-            sd = def_sin[d] * ct + def_cos[d] * st
-        return cd, sd
-    cd = def_cos[d] * cphi - def_sin[d] * sphi
-    sd = def_sin[d] * cphi + def_cos[d] * sphi
-    dp = def_phase[k0, d] + (def_phase[k0 + 1, d] - def_phase[k0, d]) * wk
+@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
+def _defect_axis(typ, cos_d, sin_d, ct, st, cphi, sphi, phase0, phase1, wk):
+    """(cos, sin) of a defect's direction (its angle's cos_d, sin_d): an outer-race defect's fixed
+    angle, an inner-race defect's turned with the shaft (ct, st), a ball defect's turned with its
+    ball's spin (cphi, sphi) plus its spin-slip phase, phase0 + (phase1 - phase0) wk (only its
+    cosine is exact). Scalars only: an array argument costs reference counting at every call."""
+    if typ == OUTER:
+        return cos_d, sin_d
+    if typ == INNER:
+        return cos_d * ct - sin_d * st, sin_d * ct + cos_d * st
+    cd = cos_d * cphi - sin_d * sphi
+    sd = sin_d * cphi + cos_d * sphi
+    dp = phase0 + (phase1 - phase0) * wk
     if dp != 0.0:
         cd = cd * math.cos(dp) - sd * math.sin(dp)
     return cd, sd
@@ -713,7 +711,9 @@ def integrate_v2(
         refine = False
         for d in range(n_def if any_window and not bm else 0):
             typ = def_type[d]
-            cd, sd = _defect_axis(d, typ, def_cos, def_sin, ct, st, cphi, sphi, def_phase, k0, wk)
+            cd, sd = _defect_axis(
+                typ, def_cos[d], def_sin[d], ct, st, cphi, sphi, def_phase[k0, d], def_phase[k0 + 1, d], wk
+            )
             if typ == OUTER or typ == INNER:
                 near = -2.0  # the largest cosine of a ball's angle to the defect
                 for j in range(nb):
@@ -731,7 +731,18 @@ def integrate_v2(
                 in_win[j] = False
             for d in range(n_def):
                 typ = def_type[d]
-                cd, sd = _defect_axis(d, typ, def_cos, def_sin, ct, st, cphi, sphi, def_phase, k0, wk)
+                cd, sd = _defect_axis(
+                    typ,
+                    def_cos[d],
+                    def_sin[d],
+                    ct,
+                    st,
+                    cphi,
+                    sphi,
+                    def_phase[k0, d],
+                    def_phase[k0 + 1, d],
+                    wk,
+                )
                 if typ == OUTER or typ == INNER:
                     for j in range(nb):
                         if cos_b[j] * cd + sin_b[j] * sd > def_refcos[d]:
