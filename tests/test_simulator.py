@@ -309,3 +309,28 @@ def test_sensor_gain_and_shaped_noise():
     for bad in bads:
         with pytest.raises(FrbdError):
             Sensor(**bad)
+
+
+def test_cached_designs_are_the_uncached_ones():
+    """simulate() designs the decimation filter, the transfer path and the quasi-static solution once
+    per set of parameters (issue 13, speed); each must give exactly what the uncached code gave."""
+    import scipy.signal
+
+    x = np.random.default_rng(5).normal(size=4001) * 50.0
+    for m in (2, 6, 8, 21):
+        assert np.array_equal(sim._decimate(x, m), scipy.signal.resample_poly(x, 1, m))
+    s = Sensor(resonances_hz=(2500.0, 4200.0), damping_ratios=(0.05, 0.08), weights=(0.7, 0.5))
+    for compensate in (False, True):
+        cached = sim._transfer_sos(s, 96_000.0, compensate)
+        fresh = sim._transfer_sections.__wrapped__(
+            s.resonances_hz, s.damping_ratios, s.weights, 96_000.0, compensate
+        )
+        assert len(cached) == len(fresh) == 2
+        for (b, a), (fb, fa) in zip(cached, fresh, strict=True):
+            assert np.array_equal(b, fb) and np.array_equal(a, fa)
+        assert not cached[0][0].flags.writeable  # shared between calls: read-only
+    qs = sim._quasi_static(B, 60.0, 0.0)
+    ref = sim.contact.quasi_static(B, 60.0, 0.0)
+    assert np.array_equal(qs.ball_load_n, ref.ball_load_n)
+    assert qs.radial_displacement_m == ref.radial_displacement_m
+    assert not qs.ball_load_n.flags.writeable
