@@ -313,12 +313,15 @@ def test_sensor_gain_and_shaped_noise():
 
 def test_cached_designs_are_the_uncached_ones():
     """simulate() designs the decimation filter, the transfer path and the quasi-static solution once
-    per set of parameters (issue 13, speed); each must give exactly what the uncached code gave."""
+    per set of parameters and decimates with its own FIR kernel (issue 13, speed); each must give
+    exactly what scipy and the uncached code gave."""
     import scipy.signal
 
-    x = np.random.default_rng(5).normal(size=4001) * 50.0
-    for m in (2, 6, 8, 21):
-        assert np.array_equal(sim._decimate(x, m), scipy.signal.resample_poly(x, 1, m))
+    rng = np.random.default_rng(5)
+    for n in (37, 4001, 50_000):
+        x = rng.normal(size=n) * 50.0
+        for m in (2, 6, 7, 8, 21):  # the numba FIR sums in scipy's order: the same bits
+            assert np.array_equal(sim._decimate(x, m), scipy.signal.resample_poly(x, 1, m))
     s = Sensor(resonances_hz=(2500.0, 4200.0), damping_ratios=(0.05, 0.08), weights=(0.7, 0.5))
     for compensate in (False, True):
         cached = sim._transfer_sos(s, 96_000.0, compensate)

@@ -402,3 +402,48 @@ def integrate(
             rec_shaft[ir, 1] = ys
             ir += 1
     return acc, rec_force, rec_cage, rec_shaft
+
+
+@njit(cache=True, error_model="numpy")
+def polyphase_split(x, down):
+    """The ``down`` polyphase components of x, row r = x[r], x[r + down], ... (zero-padded to equal
+    length), flattened row after row: x[down q + r] at index r * nq + q, nq = ceil(len(x) / down)."""
+    n = x.shape[0]
+    nq = (n + down - 1) // down
+    out = np.zeros(down * nq)
+    for q in range(nq):
+        for r in range(down):
+            k = down * q + r
+            if k < n:
+                out[r * nq + q] = x[k]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def decimate_fir(xp, nq, h, c0, n_in, n_out, down):
+    """FIR filter and keep every ``down``-th sample: out[j] = sum over t = len(h) - 1, ..., 0 (in this
+    order, from 0.0) of h[t] x[down j + c0 - t], the terms with an index outside x left out; ``xp``
+    is :func:`polyphase_split` (x, down) and ``nq`` its row length. That is the order in which
+    ``scipy.signal.resample_poly(x, 1, down)`` (its upfirdn) sums each output, so the result is the
+    same bit for bit (tests/test_simulator.py); the outputs are computed a tap at a time over blocks
+    of 1024, which the compiler vectorises (unsigned indices: no negative-index wraparound)."""
+    out = np.zeros(n_out)
+    n_taps = h.shape[0]
+    for b0 in range(0, n_out, 1024):
+        b1 = min(n_out, b0 + 1024)
+        for tt in range(n_taps):
+            t = n_taps - 1 - tt
+            c = c0 - t
+            r = c % down
+            o = (c - r) // down  # x[down j + c] = xp[r * nq + j + o]
+            n_r = (n_in - r + down - 1) // down
+            j_lo = max(b0, -o)
+            j_hi = min(b1, n_r - o)
+            if j_hi <= j_lo:
+                continue
+            ht = h[t]
+            ju = np.uint64(j_lo)
+            ku = np.uint64(r * nq + j_lo + o)
+            for i in range(np.uint64(j_hi - j_lo)):
+                out[ju + i] = out[ju + i] + ht * xp[ku + i]
+    return out
