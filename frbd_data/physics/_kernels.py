@@ -20,6 +20,10 @@ import numpy as np
 from numba import njit
 
 OUTER, INNER, BALL = 0, 1, 2
+# unsigned indices for the ring-mode loops: numba adds negative-index wraparound code to every
+# access with a signed index the compiler cannot prove non-negative (i_outer + 2 (n - 2))
+U1 = np.uint64(1)
+U2 = np.uint64(2)
 
 
 @njit(cache=True, error_model="numpy")
@@ -151,6 +155,10 @@ def integrate(
     ball_force = np.zeros(nb)
     a_axial = np.zeros(nb)  # (written only to keep the axial geometry behind a branch)
     n_max = max(n_outer, n_inner, 1)
+    iu_outer = np.uint64(i_outer)  # first mode DOF of each ring and the highest order, unsigned
+    iu_inner = np.uint64(i_inner)
+    nu_outer = np.uint64(n_outer)
+    nu_inner = np.uint64(n_inner)
     cn = np.zeros(n_max + 1)
     sn = np.zeros(n_max + 1)
     n_rec = n_steps // rec_every
@@ -246,12 +254,14 @@ def integrate(
                 cphi = tmp
         # bound on the ring-mode displacement, to skip balls that cannot touch
         wbound = 0.0
-        for n in range(2, n_outer + 1):
-            io = i_outer + 2 * (n - 2)
-            wbound += abs(qc[io]) + abs(qc[io + 1])
-        for n in range(2, n_inner + 1):
-            ii = i_inner + 2 * (n - 2)
-            wbound += abs(qc[ii]) + abs(qc[ii + 1])
+        io = iu_outer
+        for _n in range(U2, nu_outer + U1):
+            wbound += abs(qc[io]) + abs(qc[io + U1])
+            io += U2
+        ii = iu_inner
+        for _n in range(U2, nu_inner + U1):
+            wbound += abs(qc[ii]) + abs(qc[ii + U1])
+            ii += U2
         fk = t * inv_slip_dt
         k0 = int(fk)
         if k0 >= nk - 1:
@@ -292,21 +302,23 @@ def integrate(
             # cos(n psi), sin(n psi) by recurrence (in registers, kept for the force loops below)
             ck = cj
             sk = sj
-            for n in range(2, n_outer + 1):
+            io = iu_outer
+            for n in range(U2, nu_outer + U1):
                 ck, sk = ck * cj - sk * sj, sk * cj + ck * sj
                 cn[n] = ck
                 sn[n] = sk
-                io = i_outer + 2 * (n - 2)
-                u -= qc[io] * ck + qc[io + 1] * sk
-                du -= vp[io] * ck + vp[io + 1] * sk
-            for n in range(n_outer + 1, n_inner + 1):
+                u -= qc[io] * ck + qc[io + U1] * sk
+                du -= vp[io] * ck + vp[io + U1] * sk
+                io += U2
+            for n in range(nu_outer + U1, nu_inner + U1):
                 ck, sk = ck * cj - sk * sj, sk * cj + ck * sj
                 cn[n] = ck
                 sn[n] = sk
-            for n in range(2, n_inner + 1):
-                ii = i_inner + 2 * (n - 2)
-                u += qc[ii] * cn[n] + qc[ii + 1] * sn[n]
-                du += vp[ii] * cn[n] + vp[ii + 1] * sn[n]
+            ii = iu_inner
+            for n in range(U2, nu_inner + U1):
+                u += qc[ii] * cn[n] + qc[ii + U1] * sn[n]
+                du += vp[ii] * cn[n] + vp[ii + U1] * sn[n]
+                ii += U2
             drop = 0.0
             for d in range(n_def):
                 typ = def_type[d]
@@ -368,14 +380,16 @@ def integrate(
             fy -= fr * sj
             gh0 += fr * cj
             gh1 += fr * sj
-            for n in range(2, n_outer + 1):
-                io = i_outer + 2 * (n - 2)
+            io = iu_outer
+            for n in range(U2, nu_outer + U1):
                 gen[io] += fr * cn[n]
-                gen[io + 1] += fr * sn[n]
-            for n in range(2, n_inner + 1):
-                ii = i_inner + 2 * (n - 2)
+                gen[io + U1] += fr * sn[n]
+                io += U2
+            ii = iu_inner
+            for n in range(U2, nu_inner + U1):
                 gen[ii] -= fr * cn[n]
-                gen[ii + 1] -= fr * sn[n]
+                gen[ii + U1] -= fr * sn[n]
+                ii += U2
         gen[0] = gh0
         gen[1] = gh1
         # ---- end of contact forces ------------------------------------------------------

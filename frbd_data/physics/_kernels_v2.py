@@ -50,7 +50,17 @@ import math
 import numpy as np
 from numba import njit
 
-from frbd_data.physics._kernels import BALL, INNER, OUTER, shaft_angle, shaft_speed, spall_drop, table_index
+from frbd_data.physics._kernels import (
+    BALL,
+    INNER,
+    OUTER,
+    U1,
+    U2,
+    shaft_angle,
+    shaft_speed,
+    spall_drop,
+    table_index,
+)
 
 # floating-point contraction (fused multiply-add) and reciprocal multiplication instead of division
 # (not reassociation, not no-NaN): the v2 output changes at the 1e-12 level of rounding, 7-11 %
@@ -150,14 +160,16 @@ def _add_ball_forces(gen, f_o, f_i, cj, sj, cn, sn, i_outer, n_outer, i_inner, n
     ``f_i`` pulls the inner ring's modes; ``cn``, ``sn`` hold cos(n psi), sin(n psi)."""
     gen[0] += f_o * cj
     gen[1] += f_o * sj
-    for n in range(2, n_outer + 1):
-        io = i_outer + 2 * (n - 2)
+    io = np.uint64(i_outer)  # unsigned indices (U1, U2): no negative-index wraparound code
+    for n in range(U2, np.uint64(n_outer) + U1):
         gen[io] += f_o * cn[n]
-        gen[io + 1] += f_o * sn[n]
-    for n in range(2, n_inner + 1):
-        ii = i_inner + 2 * (n - 2)
+        gen[io + U1] += f_o * sn[n]
+        io += U2
+    ii = np.uint64(i_inner)
+    for n in range(U2, np.uint64(n_inner) + U1):
         gen[ii] -= f_i * cn[n]
-        gen[ii + 1] -= f_i * sn[n]
+        gen[ii + U1] -= f_i * sn[n]
+        ii += U2
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
@@ -167,11 +179,12 @@ def _outer_raceway(c, s, qc, vp, i_outer, n_outer):
     uo = qc[0] * c + qc[1] * s
     vo = vp[0] * c + vp[1] * s
     cn, sn = c, s
-    for n in range(2, n_outer + 1):
+    io = np.uint64(i_outer)
+    for _n in range(U2, np.uint64(n_outer) + U1):
         cn, sn = cn * c - sn * s, sn * c + cn * s
-        io = i_outer + 2 * (n - 2)
-        uo += qc[io] * cn + qc[io + 1] * sn
-        vo += vp[io] * cn + vp[io + 1] * sn
+        uo += qc[io] * cn + qc[io + U1] * sn
+        vo += vp[io] * cn + vp[io + U1] * sn
+        io += U2
     return uo, vo
 
 
@@ -303,6 +316,10 @@ def integrate_v2(
     unl_c = 0.0
     unl_s = 0.0
     n_max = max(n_outer, n_inner, 1)
+    iu_outer = np.uint64(i_outer)  # first mode DOF of each ring and the highest order, unsigned
+    iu_inner = np.uint64(i_inner)
+    nu_outer = np.uint64(n_outer)
+    nu_inner = np.uint64(n_inner)
     cn = np.zeros(n_max + 1)
     sn = np.zeros(n_max + 1)
     n_rec = n_steps // rec_every
@@ -444,12 +461,14 @@ def integrate_v2(
         for i in range(n_lin):
             gen[i] = 0.0
         wbound = 0.0
-        for n in range(2, n_outer + 1):
-            io = i_outer + 2 * (n - 2)
-            wbound += abs(qc[io]) + abs(qc[io + 1])
-        for n in range(2, n_inner + 1):
-            ii = i_inner + 2 * (n - 2)
-            wbound += abs(qc[ii]) + abs(qc[ii + 1])
+        io = iu_outer
+        for _n in range(U2, nu_outer + U1):
+            wbound += abs(qc[io]) + abs(qc[io + U1])
+            io += U2
+        ii = iu_inner
+        for _n in range(U2, nu_inner + U1):
+            wbound += abs(qc[ii]) + abs(qc[ii + U1])
+            ii += U2
         fk = t * inv_slip_dt
         k0 = int(fk)
         if k0 >= nk - 1:
@@ -478,7 +497,7 @@ def integrate_v2(
         if bm:
             unl_c = 0.0
             unl_s = 0.0
-            for n in range(2, n_outer + 1):
+            for n in range(U2, nu_outer + U1):
                 fcm_c[n] = 0.0
                 fcm_s[n] = 0.0
             w_cg = w_c if cage_dyn != 0 else cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
@@ -513,7 +532,7 @@ def integrate_v2(
                     unl_s += sj
                     cpn = cj  # cos(n psi), sin(n psi) by recurrence, in registers
                     spn = sj
-                    for n in range(2, n_outer + 1):
+                    for n in range(U2, nu_outer + U1):
                         cpn, spn = cpn * cj - spn * sj, spn * cj + cpn * sj
                         fcm_c[n] += cpn
                         fcm_s[n] += spn
@@ -525,25 +544,27 @@ def integrate_v2(
             # cos(n psi), sin(n psi) by recurrence (in registers, kept for the force loops below)
             ck = cj
             sk = sj
-            for n in range(2, n_outer + 1):
+            io = iu_outer
+            for n in range(U2, nu_outer + U1):
                 ck, sk = ck * cj - sk * sj, sk * cj + ck * sj
                 cn[n] = ck
                 sn[n] = sk
-                io = i_outer + 2 * (n - 2)
-                wq = qc[io] * ck + qc[io + 1] * sk
-                wv = vp[io] * ck + vp[io + 1] * sk
+                wq = qc[io] * ck + qc[io + U1] * sk
+                wv = vp[io] * ck + vp[io + U1] * sk
+                io += U2
                 u -= wq
                 du -= wv
                 uom += wq  # the outer ring's own displacement at the ball (balls with mass)
                 vom += wv
-            for n in range(n_outer + 1, n_inner + 1):
+            for n in range(nu_outer + U1, nu_inner + U1):
                 ck, sk = ck * cj - sk * sj, sk * cj + ck * sj
                 cn[n] = ck
                 sn[n] = sk
-            for n in range(2, n_inner + 1):
-                ii = i_inner + 2 * (n - 2)
-                u += qc[ii] * cn[n] + qc[ii + 1] * sn[n]
-                du += vp[ii] * cn[n] + vp[ii + 1] * sn[n]
+            ii = iu_inner
+            for n in range(U2, nu_inner + U1):
+                u += qc[ii] * cn[n] + qc[ii + U1] * sn[n]
+                du += vp[ii] * cn[n] + vp[ii + U1] * sn[n]
+                ii += U2
             drop = 0.0
             drop_o = 0.0
             for d in range(n_def):
