@@ -357,7 +357,9 @@ def integrate(
                         drop += gate * spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_inner[d])
             # film tables at x = cos(angle from the load-zone centre) = -sin(psi)
             it, wt = table_index(n_tab, -sj)
-            r = r0_m + u - drop + film_tab[it] + (film_tab[it + 1] - film_tab[it]) * wt  # film closes the gap
+            iu = np.uint64(it)  # unsigned: no wraparound code
+            iu1 = iu + U1
+            r = r0_m + u - drop + film_tab[iu] + (film_tab[iu1] - film_tab[iu]) * wt  # film closes the gap
             if axial_m == 0.0:
                 a = r
                 ratio = 1.0
@@ -369,8 +371,8 @@ def integrate(
             if delta <= 0.0:
                 continue
             sq = math.sqrt(delta)
-            kap = k_total * (kappa_tab[it] + (kappa_tab[it + 1] - kappa_tab[it]) * wt)
-            damp = eta_over_omega * 1.5 * kap * sq + cehl_tab[it] + (cehl_tab[it + 1] - cehl_tab[it]) * wt
+            kap = k_total * (kappa_tab[iu] + (kappa_tab[iu1] - kappa_tab[iu]) * wt)
+            damp = eta_over_omega * 1.5 * kap * sq + cehl_tab[iu] + (cehl_tab[iu1] - cehl_tab[iu]) * wt
             f = kap * delta * sq + damp * du * ratio
             if f <= 0.0:
                 continue

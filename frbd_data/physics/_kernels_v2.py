@@ -605,7 +605,9 @@ def integrate_v2(
                         x = def_arc_radius[d] * math.asin(max(-1.0, min(1.0, -sd)))
                         drop += gate * spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_inner[d])
             it, wt = table_index(n_tab, -sj)
-            r = r0_m + u - drop + film_tab[it] + (film_tab[it + 1] - film_tab[it]) * wt
+            iu = np.uint64(it)  # unsigned: no wraparound code
+            iu1 = iu + U1
+            r = r0_m + u - drop + film_tab[iu] + (film_tab[iu1] - film_tab[iu]) * wt
             if axial_m == 0.0:
                 a = r
                 ratio = 1.0
@@ -619,10 +621,10 @@ def integrate_v2(
                 # ---- a ball with mass between its two contacts (axial_m is 0) ----
                 uo = qc[0] * cj + qc[1] * sj + uom
                 vo = vp[0] * cj + vp[1] * sj + vom
-                kapf = kappa_tab[it] + (kappa_tab[it + 1] - kappa_tab[it]) * wt
-                c_film = 2.0 * (cehl_tab[it] + (cehl_tab[it + 1] - cehl_tab[it]) * wt)  # two in series: cehl
+                kapf = kappa_tab[iu] + (kappa_tab[iu1] - kappa_tab[iu]) * wt
+                c_film = 2.0 * (cehl_tab[iu] + (cehl_tab[iu1] - cehl_tab[iu]) * wt)  # two in series: cehl
                 if dyn[j]:
-                    hf = film_tab[it] + (film_tab[it + 1] - film_tab[it]) * wt
+                    hf = film_tab[iu] + (film_tab[iu1] - film_tab[iu]) * wt
                     q_i, q_o, kt_i, kt_o, _ = _ball_contacts(
                         zb[j], vzb[j], h * inv_mb, u + uo, uo, du + vo, vo, drop - drop_o, drop_o,
                         r0_m - a0_m + hf, k_in * kapf, k_out * kapf, eta_over_omega, c_film, fc,
@@ -655,8 +657,8 @@ def integrate_v2(
             if delta <= 0.0:
                 continue
             sq = math.sqrt(delta)
-            kap = k_total * (kappa_tab[it] + (kappa_tab[it + 1] - kappa_tab[it]) * wt)
-            damp = eta_over_omega * 1.5 * kap * sq + cehl_tab[it] + (cehl_tab[it + 1] - cehl_tab[it]) * wt
+            kap = k_total * (kappa_tab[iu] + (kappa_tab[iu1] - kappa_tab[iu]) * wt)
+            damp = eta_over_omega * 1.5 * kap * sq + cehl_tab[iu] + (cehl_tab[iu1] - cehl_tab[iu]) * wt
             f = kap * delta * sq + damp * du * ratio
             if f <= 0.0:
                 continue
@@ -776,7 +778,9 @@ def integrate_v2(
                     # a window opens 2.5 coarse steps before a defect: no drop yet, no inner load
                     uo, vo = _outer_raceway(cos_b[j], sin_b[j], qc, vp, i_outer, n_outer)
                     it, wt = table_index(n_tab, -sin_b[j])
-                    ko = k_out * (kappa_tab[it] + (kappa_tab[it + 1] - kappa_tab[it]) * wt)
+                    iu = np.uint64(it)  # unsigned: no wraparound code
+                    iu1 = iu + U1
+                    ko = k_out * (kappa_tab[iu] + (kappa_tab[iu1] - kappa_tab[iu]) * wt)
                     zb[j], vzb[j] = _ball_start(0.0, fc, s_i, ko, uo, 0.0, vo, vo)
                     fb[j] = 0.0
                 elif inwin and not dyn[j]:
