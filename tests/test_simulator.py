@@ -332,6 +332,8 @@ def test_cached_designs_are_the_uncached_ones():
         for (b, a), (fb, fa) in zip(cached, fresh, strict=True):
             assert np.array_equal(b, fb) and np.array_equal(a, fa)
         assert not cached[0][0].flags.writeable  # shared between calls: read-only
+        for b, a in cached:  # the transfer path's filter kernel is scipy's lfilter, bit for bit
+            assert np.array_equal(sim.lfilter_biquad(b, a, x), scipy.signal.lfilter(b, a, x))
     qs = sim._quasi_static(B, 60.0, 0.0)
     ref = sim.contact.quasi_static(B, 60.0, 0.0)
     assert np.array_equal(qs.ball_load_n, ref.ball_load_n)

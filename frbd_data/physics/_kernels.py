@@ -463,3 +463,26 @@ def decimate_fir(xp, nq, h, c0, n_in, n_out, down):
             for i in range(np.uint64(j_hi - j_lo)):
                 out[ju + i] = out[ju + i] + ht * xp[ku + i]
     return out
+
+
+@njit(cache=True, error_model="numpy")
+def lfilter_biquad(b, a, x):
+    """``scipy.signal.lfilter(b, a, x)`` of a second-order section (3 coefficients each, zero initial
+    state), bit for bit: scipy's direct form II transposed with the same normalisation by a[0] and
+    the same order of operations (tests/test_simulator.py), in registers instead of a state array."""
+    a0 = a[0]
+    b0 = b[0] / a0
+    b1 = b[1] / a0
+    b2 = b[2] / a0
+    a1 = a[1] / a0
+    a2 = a[2] / a0
+    y = np.empty(x.shape[0])
+    z0 = 0.0
+    z1 = 0.0
+    for k in range(x.shape[0]):
+        xn = x[k]
+        yn = z0 + b0 * xn
+        z0 = z1 + xn * b1 - yn * a1
+        z1 = xn * b2 - yn * a2
+        y[k] = yn
+    return y
