@@ -77,7 +77,7 @@ noise:
   snr_db: [10, 5, 0, -5]
   seed: 0
 cache: null                        # null: REPORT/sims
-workers: null                      # simulation processes (null: all cores)
+workers: null                      # processes for the simulations and for the seeds' training (null: all cores; results do not depend on it)
 quick:                             # --quick: what changes (must finish in < 60 s)
   # IR, ball and OR@6 at 0.007, 0.014 and 0.021 in, loads 1 and 2 hp, and the normal record
   records: [97, 106, 107, 119, 120, 131, 132, 170, 171, 186, 187, 198, 199, 210, 211, 223, 224, 235, 236]

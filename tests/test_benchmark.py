@@ -603,3 +603,46 @@ def test_bad_physics_is_one_line(tmp_path):
     code, out, err = run(["benchmark", p, "--report", tmp_path / "r", "--physics", "v3"])
     assert code == 2 and "v3" in err and "Traceback" not in err
     assert not (tmp_path / "r").exists()
+
+
+class _FakeRun:
+    """What _map_seeds needs of a benchmark run (picklable: defined at module level)."""
+
+    def __init__(self, quick: bool, workers: int | None) -> None:
+        self.quick = quick
+        self.cfg = type("Cfg", (), {"workers": workers})()
+        self.seed_rows: dict = {}
+        self.timings: dict = {}
+
+    def for_worker(self) -> _FakeRun:
+        other = _FakeRun(self.quick, self.cfg.workers)
+        other.cfg = None  # the worker must not need it
+        return other
+
+
+def _one_seed(run, scen: str, seed: int, *, k: int) -> None:
+    import os
+
+    for c in ("b", "a"):  # first-insertion order of the keys must survive the merge
+        run.seed_rows.setdefault((scen, "t", c), []).append({"seed": seed, "v": seed * k, "pid": os.getpid()})
+    run.timings[f"{scen}_s{seed}"] = float(seed)
+
+
+def test_seeds_in_worker_processes_merge_as_a_serial_run():
+    import os
+
+    from classify.evaluation.benchmark import _map_seeds
+
+    tasks = [("x", s) for s in (3, 0, 1)]
+    serial, par = _FakeRun(quick=True, workers=2), _FakeRun(quick=False, workers=2)
+    _map_seeds(serial, _one_seed, tasks, {"k": 10})
+    _map_seeds(par, _one_seed, tasks, {"k": 10})
+    assert {r["pid"] for rows in serial.seed_rows.values() for r in rows} == {os.getpid()}  # --quick: here
+    assert os.getpid() not in {r["pid"] for rows in par.seed_rows.values() for r in rows}  # in workers
+
+    def strip(run):
+        return {k: [(r["seed"], r["v"]) for r in rows] for k, rows in run.seed_rows.items()}
+
+    assert list(par.seed_rows) == [("x", "t", "b"), ("x", "t", "a")]
+    assert strip(par) == strip(serial) == {key: [(3, 30), (0, 0), (1, 10)] for key in par.seed_rows}
+    assert par.timings == serial.timings == {"x_s3": 3.0, "x_s0": 0.0, "x_s1": 1.0}

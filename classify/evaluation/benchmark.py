@@ -49,6 +49,7 @@ Config (YAML; unknown keys are a one-line error with close matches)::
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import difflib
 import importlib
@@ -950,6 +951,14 @@ class _Runner:
         self.rules_cache: dict[str, Any] = {}
         self.rules_settings: dict = {}
 
+    def for_worker(self) -> _Runner:
+        """A copy to send to a worker process: the settings and the rules' decisions, no results yet
+        and no progress bars (the workers' bars would interleave)."""
+        other = copy.copy(self)
+        other.seed_rows, other.timings, other.notes, other.corpora = {}, {}, [], {}
+        other.progress = False
+        return other
+
     # -- helpers
     def path(self, value: str) -> Path:
         p = Path(value)
@@ -1113,6 +1122,165 @@ def _score_sim_model(
         test_s=ev.wall_time_s,
         **extra,
     )
+
+
+def _sim_to_real_seed(
+    run: _Runner,
+    tname: str,
+    seed: int,
+    path: Path,
+    *,
+    names: Sequence[str],
+    real: Sequence[Recording],
+    real_w: Windows,
+    snrs: Sequence[float],
+    rules_noisy: Mapping[float, Evaluation],
+    da_names: Sequence[str],
+    coral_names: Sequence[str],
+    models_dir: Path,
+    first_seed: int,
+) -> None:
+    """The sim->real results of one target and seed: every classifier trained on the seed's corpus
+    at ``path``, scored on the target's recordings (and, with ``snrs``, on their noisy copies),
+    adapted (DA) and trained with deep CORAL where asked; the first seed's models are saved."""
+    t0 = time.perf_counter()
+    win, nseed = run.cfg.window_s, run.cfg.noise.seed
+    noisy = {snr: [add_white_noise(r, snr, win, nseed) for r in real] for snr in snrs}
+    sim_w = run.corpus_windows(path)
+    with run.bar(len(names), f"sim_to_real {tname} seed {seed}") as bar:
+        for n in names:
+            bar.set_postfix_str(n)
+            training = {"dataset": str(path), "window_s": run.cfg.window_s, "target": tname, "seed": seed}
+            n_train = 0 if n == "rules" else len(sim_w)
+            first = models_dir if seed == first_seed else None
+            ctx = (run, n, real, tname, seed, first, training, n_train)
+            t1 = time.perf_counter()
+            clf: Any = "rules" if n == "rules" else run.make(n, seed).fit(sim_w)
+            fit_s = time.perf_counter() - t1 if n != "rules" else 0.0
+            _score_sim_model(*ctx, "sim_to_real", clf, fit_s)
+            if n in da_names:
+                t1 = time.perf_counter()
+                ada = clf.adapted(real_w)
+                _score_sim_model(
+                    *ctx,
+                    "sim_to_real_da",
+                    ada,
+                    fit_s + time.perf_counter() - t1,
+                    n_target_windows_unlabelled=len(real_w),
+                )
+            if n in coral_names:
+                t1 = time.perf_counter()
+                cor = (
+                    run.make(n, seed)
+                    .set_params(coral_weight=float(run.cfg.da.coral_weight))
+                    .fit(sim_w, target=unlabelled(real_w))
+                    .adapted(unlabelled(real_w))
+                )
+                _score_sim_model(
+                    *ctx,
+                    "sim_to_real_da_coral",
+                    cor,
+                    time.perf_counter() - t1,
+                    n_target_windows_unlabelled=len(real_w),
+                )
+            for snr, recs in noisy.items():
+                ev = rules_noisy[snr] if n == "rules" else run.evaluate(clf, recs, clean=False)
+                run.add(
+                    f"noise_snr_{snr:g}",
+                    n,
+                    ev,
+                    target=tname,
+                    seed=seed,
+                    snr_db=float(snr),
+                    test_s=ev.wall_time_s,
+                )
+            bar.update()
+    del sim_w
+    run.timings[f"sim_to_real_{tname}_s{seed}"] = time.perf_counter() - t0
+
+
+def _split_seed(
+    run: _Runner,
+    scen: str,
+    seed: int,
+    *,
+    folds: Sequence[Fold],
+    real_w: Windows,
+    by_id: Mapping[str, Recording],
+    snames: Sequence[str],
+    primary: str,
+) -> None:
+    """The results of one real->real split and seed: every classifier fitted on each fold's
+    training windows and scored on its test recordings, pooled over the folds."""
+    rid = real_w.meta["recording_id"].astype(str).to_numpy()
+    evs: dict[str, list[Evaluation]] = {n: [] for n in snames}
+    fit_s = {n: 0.0 for n in snames}
+    fold_of: dict[str, str] = {}
+    with run.bar(len(folds) * len(snames), f"{scen} seed {seed}") as bar:
+        for f in folds:
+            train = _subset(real_w, f.train_idx)
+            test_recs = [by_id[i] for i in dict.fromkeys(rid[f.test_idx])]
+            fold_of.update({r.recording_id: f.name for r in test_recs})
+            for n in snames:
+                bar.set_postfix_str(f"{f.name}: {n}")
+                if n == "rules":
+                    evs[n].append(run.evaluate("rules", test_recs))
+                else:
+                    t1 = time.perf_counter()
+                    clf = run.make(n, seed).fit(train)
+                    fit_s[n] += time.perf_counter() - t1
+                    evs[n].append(run.evaluate(clf, test_recs))
+                bar.update()
+    for n in snames:
+        ev = _pool(evs[n])
+        run.add(
+            scen,
+            n,
+            ev,
+            target=primary,
+            seed=seed,
+            fold_of=fold_of,
+            n_folds=len(folds),
+            fit_s=fit_s[n],
+            test_s=ev.wall_time_s,
+        )
+
+
+def _in_worker(run: _Runner, fn, args: tuple, kwargs: dict) -> tuple[dict, dict, tuple[int, int]]:
+    """``fn(run, *args, **kwargs)`` in a worker process, with a feature cache of its own; returns
+    the seed rows and timings it recorded and the cache's counts."""
+    with _FeatureCache() as cache:
+        fn(run, *args, **kwargs)
+    return run.seed_rows, run.timings, (cache.hits, cache.misses)
+
+
+def _map_seeds(run: _Runner, fn, tasks: Sequence[tuple], kwargs: dict) -> None:
+    """``fn(run, *task, **kwargs)`` for every task (a seed's training and scoring), in worker
+    processes when there are several tasks and cores (the config's ``workers``; null: every core),
+    else here in order; ``--quick`` runs here in order (its fits are too short to pay for starting
+    the workers). Each worker fits with the same classifier settings (the CNNs' own ``n_threads``,
+    the feature models' single job) as a run here, and its results are merged in task order, so the
+    results are those of a serial run, bit for bit (tests/test_benchmark.py); only the wall time
+    differs."""
+    n_jobs = 1 if run.quick else min(len(tasks), run.cfg.workers or os.cpu_count() or 1)
+    if n_jobs <= 1:
+        for task in tasks:
+            fn(run, *task, **kwargs)
+        return
+    from joblib import Parallel, delayed
+
+    from classify.models import classifiers as models
+
+    worker = run.for_worker()
+    done = Parallel(n_jobs=n_jobs, backend="loky")(delayed(_in_worker)(worker, fn, t, kwargs) for t in tasks)
+    cache = models.physics_features
+    for rows, timings, (hits, misses) in done:
+        for key, r in rows.items():
+            run.seed_rows.setdefault(key, []).extend(r)
+        run.timings.update(timings)
+        if isinstance(cache, _FeatureCache):
+            cache.hits += hits
+            cache.misses += misses
 
 
 def _available(cfg: BenchmarkConfig, only: Sequence[str] | None, notes: list[str]) -> list[str]:
@@ -1330,70 +1498,21 @@ def _execute(
             noisy = {
                 snr: [add_white_noise(r, snr, cfg.window_s, cfg.noise.seed) for r in real] for snr in snrs
             }
-        rules_noisy: dict[float, Evaluation] = {}
-        for seed in seeds:
+        paths = {}
+        for seed in seeds:  # every seed's corpus first (parallel simulation), then the training
             t0 = time.perf_counter()
-            path = run.corpus(
+            paths[seed] = run.corpus(
                 f"sim_to_real_{tname}_s{seed}", s2r.config, s2r.calibration, {**s2r.set, "seed": seed}
             )
             run.timings[f"simulate_sim_to_real_{tname}_s{seed}"] = time.perf_counter() - t0
-            t0 = time.perf_counter()
-            sim_w = run.corpus_windows(path)
-            with run.bar(len(names), f"sim_to_real {tname} seed {seed}") as bar:
-                for n in names:
-                    bar.set_postfix_str(n)
-                    training = {"dataset": str(path), "window_s": cfg.window_s, "target": tname, "seed": seed}
-                    n_train = 0 if n == "rules" else len(sim_w)
-                    first = models_dir if seed == seeds[0] else None
-                    ctx = (run, n, real, tname, seed, first, training, n_train)
-                    t1 = time.perf_counter()
-                    clf: Any = "rules" if n == "rules" else run.make(n, seed).fit(sim_w)
-                    fit_s = time.perf_counter() - t1 if n != "rules" else 0.0
-                    _score_sim_model(*ctx, "sim_to_real", clf, fit_s)
-                    if n in da_names:
-                        t1 = time.perf_counter()
-                        ada = clf.adapted(real_w)
-                        _score_sim_model(
-                            *ctx,
-                            "sim_to_real_da",
-                            ada,
-                            fit_s + time.perf_counter() - t1,
-                            n_target_windows_unlabelled=len(real_w),
-                        )
-                    if n in coral_names:
-                        t1 = time.perf_counter()
-                        cor = (
-                            run.make(n, seed)
-                            .set_params(coral_weight=float(cfg.da.coral_weight))
-                            .fit(sim_w, target=unlabelled(real_w))
-                            .adapted(unlabelled(real_w))
-                        )
-                        _score_sim_model(
-                            *ctx,
-                            "sim_to_real_da_coral",
-                            cor,
-                            time.perf_counter() - t1,
-                            n_target_windows_unlabelled=len(real_w),
-                        )
-                    for snr, recs in noisy.items():
-                        if n == "rules" and snr in rules_noisy:
-                            ev = rules_noisy[snr]
-                        else:
-                            ev = run.evaluate(clf, recs, clean=False)
-                            if n == "rules":
-                                rules_noisy[snr] = ev
-                        run.add(
-                            f"noise_snr_{snr:g}",
-                            n,
-                            ev,
-                            target=tname,
-                            seed=seed,
-                            snr_db=float(snr),
-                            test_s=ev.wall_time_s,
-                        )
-                    bar.update()
-            del sim_w
-            run.timings[f"sim_to_real_{tname}_s{seed}"] = time.perf_counter() - t0
+        if "rules" in names:  # the rules learn nothing: decided once, here, for every seed
+            run.evaluate("rules", real)
+            rules_noisy = {snr: run.evaluate("rules", recs, clean=False) for snr, recs in noisy.items()}
+        else:
+            rules_noisy = {}
+        ctx = dict(names=names, real=real, real_w=real_w, snrs=list(noisy), rules_noisy=rules_noisy)
+        ctx.update(da_names=da_names, coral_names=coral_names, models_dir=models_dir, first_seed=seeds[0])
+        _map_seeds(run, _sim_to_real_seed, [(tname, seed, paths[seed]) for seed in seeds], ctx)
     del noisy
 
     real, real_w = real_by[primary], real_w_by[primary]
@@ -1484,44 +1603,14 @@ def _execute(
         t0 = time.perf_counter()
         folds = real_splits(real_w, scen, **kw)
         run.folds[scen] = [_fold_info(real_w, f) for f in folds]
-        fold_of: dict[str, str] = {}
-        rules_ev = None
         only = cfg.quick.split_classifiers if quick and cfg.quick.split_classifiers else split_names[scen]
         snames = [n for n in names if only is None or n in only]
-        with run.bar(len(folds) * len(snames) * len(seeds), scen) as bar:
-            for seed in seeds:
-                evs: dict[str, list[Evaluation]] = {n: [] for n in snames}
-                fit_s = {n: 0.0 for n in snames}
-                for f in folds:
-                    train = _subset(real_w, f.train_idx)
-                    test_recs = [by_id[i] for i in dict.fromkeys(rid[f.test_idx])]
-                    fold_of.update({r.recording_id: f.name for r in test_recs})
-                    for n in snames:
-                        bar.set_postfix_str(f"seed {seed} {f.name}: {n}")
-                        if n == "rules":
-                            evs[n].append(run.evaluate("rules", test_recs))
-                        else:
-                            t1 = time.perf_counter()
-                            clf = run.make(n, seed).fit(train)
-                            fit_s[n] += time.perf_counter() - t1
-                            evs[n].append(run.evaluate(clf, test_recs))
-                        bar.update()
-                for n in snames:
-                    ev = _pool(evs[n])
-                    if n == "rules":
-                        rules_ev = rules_ev or ev
-                        ev = rules_ev
-                    run.add(
-                        scen,
-                        n,
-                        ev,
-                        target=primary,
-                        seed=seed,
-                        fold_of=fold_of,
-                        n_folds=len(folds),
-                        fit_s=fit_s[n],
-                        test_s=ev.wall_time_s,
-                    )
+        if "rules" in snames:  # decided once, here, for every seed and fold
+            run.evaluate(
+                "rules", [by_id[i] for i in dict.fromkeys(rid[np.concatenate([f.test_idx for f in folds])])]
+            )
+        ctx = dict(folds=folds, real_w=real_w, by_id=by_id, snames=snames, primary=primary)
+        _map_seeds(run, _split_seed, [(scen, seed) for seed in seeds], ctx)
         run.timings[scen] = time.perf_counter() - t0
 
     # ablation of the model variant (primary target)
