@@ -403,3 +403,62 @@ def test_deep_coral_never_reads_the_target_labels(windows):
     plain = tm.CnnEnvelopeModel(**{**kw, "coral_weight": 0.0}).fit(windows)
     np.testing.assert_array_equal(a.predict_proba(windows), b.predict_proba(windows))
     assert not np.array_equal(a.predict_proba(windows), plain.predict_proba(windows))
+
+
+def test_ensemble_averages_its_members_in_probability(windows, tmp_path):
+    """n_members=k trains k networks on the same split (member 0 is the single network of the
+    same seed) and predicts the mean of their softmax probabilities; saved, loaded and adapted
+    as one model."""
+    from classify.models import neural as tm
+    from classify.models.classifiers import load_classifier, save_model
+
+    small = _subset(windows, np.arange(0, len(windows), 3))
+    fast = {**FAST, "max_epochs": 2}
+    one = tm.CnnEnvelopeModel(**fast).fit(small)
+    ens = tm.CnnEnvelopeModel(**fast, n_members=3).fit(small)
+    Z = torch.from_numpy(ens._apply_stats(ens._features(small.X, small.meta)))
+    with torch.inference_mode():
+        probs = [torch.softmax(m.eval()(Z).double(), dim=1).numpy() for m in ens.net_.members]
+    np.testing.assert_allclose(probs[0], one.predict_proba(small), atol=1e-6)
+    assert not np.allclose(probs[1], probs[0], atol=1e-3)
+    np.testing.assert_allclose(ens.predict_proba(small), np.mean(probs, axis=0), atol=1e-6)
+    assert ens.history_ == one.history_ and len(ens.members_) == 3
+    assert ens.n_parameters() == 3 * one.n_parameters()
+    assert "an ensemble of 3 networks" in ens.explain()
+    back = load_classifier(save_model(ens, tmp_path / "ens.safetensors"))
+    np.testing.assert_array_equal(back.predict_proba(small), ens.predict_proba(small))
+    assert back.explain() == ens.explain()
+    ada = ens.adapted(small)
+    assert ada.needs_target_windows and ada.predict_proba(small).shape == (len(small), 4)
+    with pytest.raises(FrbdError, match="n_members"):
+        tm.CnnEnvelopeModel(**fast, n_members=0).fit(small)
+
+
+@pytest.mark.parametrize(
+    "option", [{"label_smoothing": 0.1}, {"mixup": 0.2}, {"swa_epochs": 2}], ids=lambda o: next(iter(o))
+)
+def test_training_stabilisers_change_training_and_stay_deterministic(windows, option):
+    """label_smoothing, mixup and swa_epochs each change the trained network, two fits give the
+    same bits, the options are saved and described; bad values are one-line errors."""
+    from classify.models import neural as tm
+
+    small = _subset(windows, np.arange(0, len(windows), 3))
+    fast = {**FAST, "max_epochs": 2}
+    a = tm.CnnEnvelopeModel(**fast, **option).fit(small)
+    b = tm.CnnEnvelopeModel(**fast, **option).fit(small)
+    plain = tm.CnnEnvelopeModel(**fast).fit(small)
+    np.testing.assert_array_equal(a.predict_proba(small), b.predict_proba(small))
+    assert not np.array_equal(a.predict_proba(small), plain.predict_proba(small))
+    back = type(a).from_state(a.get_state())
+    np.testing.assert_array_equal(back.predict_proba(small), a.predict_proba(small))
+    key = next(iter(option))
+    assert back.get_params()[key] == option[key]
+    text = a.explain()
+    assert {"label_smoothing": "label smoothing 0.1", "mixup": "mixup Beta(0.2, 0.2)", "swa_epochs": "SWA"}[
+        key
+    ] in text
+    if key == "swa_epochs":
+        assert a.n_epochs_ == plain.n_epochs_ + 2
+    bad = {"label_smoothing": 1.0, "mixup": -0.1, "swa_epochs": -1}[key]
+    with pytest.raises(FrbdError, match=key):
+        tm.CnnEnvelopeModel(**fast, **{key: bad}).fit(small)

@@ -262,6 +262,19 @@ def _envelope_net(n_orders: int, n_classes: int) -> nn.Module:
     )
 
 
+class _Ensemble(nn.Module):
+    """Networks averaged in probability; the output is the log of the mean softmax (so that a
+    softmax of it gives the mean probabilities back)."""
+
+    def __init__(self, members: list[nn.Module]) -> None:
+        super().__init__()
+        self.members = nn.ModuleList(members)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        p = torch.stack([torch.softmax(m(x), dim=1) for m in self.members]).mean(dim=0)
+        return torch.log(p.clamp_min(1e-30))
+
+
 def coral_loss(source: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     """Deep CORAL loss (Sun & Saenko 2016): ``||C_s - C_t||_F^2 / (4 d^2)`` of the feature
     covariances of a source and a target batch (rows: samples, columns: d features)."""
@@ -320,6 +333,10 @@ class _TorchWindowModel:
         "augment",
         "coral_weight",
         "modulation_copies",
+        "n_members",
+        "label_smoothing",
+        "mixup",
+        "swa_epochs",
     )
 
     def __init__(
@@ -337,8 +354,16 @@ class _TorchWindowModel:
         augment: bool = False,
         coral_weight: float = 0.0,
         modulation_copies: int = 0,
+        n_members: int = 1,
+        label_smoothing: float = 0.0,
+        mixup: float = 0.0,
+        swa_epochs: int = 0,
     ) -> None:
         self.seed = seed
+        self.n_members = n_members
+        self.label_smoothing = label_smoothing
+        self.mixup = mixup
+        self.swa_epochs = swa_epochs
         self.augment = augment
         self.coral_weight = coral_weight
         self.modulation_copies = modulation_copies
@@ -404,6 +429,23 @@ class _TorchWindowModel:
             and not isinstance(self.modulation_copies, bool)
             and self.modulation_copies >= 0,
             f"modulation_copies must be an int >= 0, got {self.modulation_copies!r}",
+        )
+        for p in ("n_members", "swa_epochs"):
+            v = getattr(self, p)
+            lo = 1 if p == "n_members" else 0
+            need(
+                isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= lo,
+                f"{p} must be an int >= {lo}, got {v!r}",
+            )
+        ls = self.label_smoothing
+        need(
+            isinstance(ls, (int, float)) and not isinstance(ls, bool) and 0 <= ls < 1,
+            f"label_smoothing must be in [0, 1), got {ls!r}",
+        )
+        mx = self.mixup
+        need(
+            isinstance(mx, (int, float)) and not isinstance(mx, bool) and math.isfinite(mx) and mx >= 0,
+            f"mixup must be >= 0 (the Beta(a, a) parameter; 0: none), got {mx!r}",
         )
 
     def _features(self, X: np.ndarray, meta: Any) -> np.ndarray:
@@ -502,6 +544,21 @@ class _TorchWindowModel:
             torch.manual_seed(int(self.seed))
             net = self._build_net(classes.size)
             self._train(net, Z, y_idx, tr, va, rng, target=Zt)
+            self.members_ = None
+            if int(self.n_members) > 1:  # members 1.. : their own initialisation and batch order
+                first = (self.history_, self.best_epoch_, self.stopped_by_, self.n_epochs_)
+                members, summary = [net], [self._member_summary()]
+                for j in range(1, int(self.n_members)):
+                    torch.manual_seed(
+                        int(np.random.SeedSequence([int(self.seed), 3, j]).generate_state(1)[0])
+                    )
+                    m = self._build_net(classes.size)
+                    self._train(m, Z, y_idx, tr, va, np.random.default_rng([int(self.seed), 3, j]), target=Zt)
+                    members.append(m)
+                    summary.append(self._member_summary())
+                self.history_, self.best_epoch_, self.stopped_by_, self.n_epochs_ = first
+                net = _Ensemble(members)
+                self.members_ = summary
         self.coral_ = (
             None if Zt is None else {"weight": float(self.coral_weight), "n_target_windows": int(Zt.shape[0])}
         )
@@ -528,6 +585,9 @@ class _TorchWindowModel:
     def _check_window_length(self, n: int) -> None:
         pass
 
+    def _member_summary(self) -> dict[str, Any]:
+        return {"best_epoch": self.best_epoch_, "epochs": self.n_epochs_, "stopped_by": self.stopped_by_}
+
     def _train(
         self,
         net: nn.Module,
@@ -543,40 +603,16 @@ class _TorchWindowModel:
         yt = torch.from_numpy(y_idx.astype(np.int64))
         opt = torch.optim.Adam(net.parameters(), lr=float(self.lr), weight_decay=float(self.weight_decay))
         loss_fn = nn.CrossEntropyLoss()
+        train_loss = (
+            nn.CrossEntropyLoss(label_smoothing=float(self.label_smoothing))
+            if self.label_smoothing
+            else loss_fn
+        )
         history: list[dict[str, float]] = []
         best_loss, best_epoch, best_state, bad = math.inf, 0, None, 0
         stop = "max_epochs"
-        bs = int(self.batch_size)
         for epoch in range(1, int(self.max_epochs) + 1):
-            net.train()
-            perm = tr[rng.permutation(tr.size)]
-            tot_loss, tot_ok, tot_n = 0.0, 0, 0
-            for lo in range(0, perm.size, bs):
-                idx = torch.from_numpy(perm[lo : lo + bs])
-                if idx.numel() < 2:  # batch norm needs two samples
-                    continue
-                xb, yb = Zt[idx], yt[idx]
-                if self.augment:
-                    xb = self._augment(xb, rng)
-                opt.zero_grad(set_to_none=True)
-                if Tt is None:
-                    out = net(xb)
-                    loss = loss_fn(out, yb)
-                else:
-                    h = net[:-1](xb)
-                    out = net[-1](h)
-                    tb = Tt[torch.from_numpy(rng.integers(0, Tt.shape[0], size=max(2, idx.numel())))]
-                    loss = loss_fn(out, yb) + float(self.coral_weight) * coral_loss(h, net[:-1](tb))
-                loss.backward()
-                opt.step()
-                tot_loss += float(loss.detach()) * idx.numel()
-                tot_ok += int((out.argmax(1) == yb).sum())
-                tot_n += idx.numel()
-            rec = {
-                "epoch": epoch,
-                "train_loss": tot_loss / max(tot_n, 1),
-                "train_accuracy": tot_ok / max(tot_n, 1),
-            }
+            rec = {"epoch": epoch, **self._epoch(net, opt, train_loss, Zt, yt, Tt, tr, rng)}
             if va.size:
                 logits = self._logits(net, Zt[torch.from_numpy(va)])
                 vl = float(loss_fn(logits, yt[torch.from_numpy(va)]))
@@ -595,10 +631,84 @@ class _TorchWindowModel:
             net.load_state_dict(best_state)
         else:
             best_epoch = len(history)
+        if int(self.swa_epochs):
+            history += self._swa(net, opt, train_loss, Zt, yt, Tt, tr, rng, first_epoch=len(history) + 1)
         self.history_ = history
         self.best_epoch_ = best_epoch
         self.stopped_by_ = stop if va.size else "max_epochs (no validation split: one bearing per class)"
         self.n_epochs_ = len(history)
+
+    def _epoch(self, net, opt, loss_fn, Zt, yt, Tt, tr, rng) -> dict[str, float]:
+        """One pass over the training rows ``tr`` in a random order: ``train_loss``, ``train_accuracy``."""
+        net.train()
+        bs = int(self.batch_size)
+        perm = tr[rng.permutation(tr.size)]
+        tot_loss, tot_ok, tot_n = 0.0, 0, 0
+        for lo in range(0, perm.size, bs):
+            idx = torch.from_numpy(perm[lo : lo + bs])
+            if idx.numel() < 2:  # batch norm needs two samples
+                continue
+            xb, yb = Zt[idx], yt[idx]
+            if self.augment:
+                xb = self._augment(xb, rng)
+            lam, partner = 1.0, None
+            if self.mixup:  # mixup (Zhang et al. 2018): pairs of inputs and their losses, weight ~ Beta(a, a)
+                lam = float(rng.beta(float(self.mixup), float(self.mixup)))
+                partner = torch.from_numpy(rng.permutation(idx.numel()))
+                xb = lam * xb + (1.0 - lam) * xb[partner]
+            opt.zero_grad(set_to_none=True)
+            if Tt is None:
+                out = net(xb)
+                loss = self._class_loss(loss_fn, out, yb, lam, partner)
+            else:
+                h = net[:-1](xb)
+                out = net[-1](h)
+                tb = Tt[torch.from_numpy(rng.integers(0, Tt.shape[0], size=max(2, idx.numel())))]
+                loss = self._class_loss(loss_fn, out, yb, lam, partner) + float(
+                    self.coral_weight
+                ) * coral_loss(h, net[:-1](tb))
+            loss.backward()
+            opt.step()
+            tot_loss += float(loss.detach()) * idx.numel()
+            tot_ok += int((out.argmax(1) == yb).sum())
+            tot_n += idx.numel()
+        return {"train_loss": tot_loss / max(tot_n, 1), "train_accuracy": tot_ok / max(tot_n, 1)}
+
+    @staticmethod
+    def _class_loss(loss_fn, out, yb, lam: float, partner) -> torch.Tensor:
+        if partner is None:
+            return loss_fn(out, yb)
+        return lam * loss_fn(out, yb) + (1.0 - lam) * loss_fn(out, yb[partner])
+
+    def _swa(self, net, opt, loss_fn, Zt, yt, Tt, tr, rng, *, first_epoch: int) -> list[dict[str, float]]:
+        """Stochastic weight averaging (Izmailov et al. 2018) from the early-stopped weights:
+        ``swa_epochs`` more epochs at the same learning rate, the weights kept are the mean of the
+        early-stopped ones and those after each extra epoch, and the batch-norm statistics are then
+        re-estimated on the (un-augmented) training inputs. Returns the extra epochs' records."""
+        params = [p for p in net.parameters()]
+        avg = [p.detach().clone() for p in params]
+        recs = []
+        for k in range(1, int(self.swa_epochs) + 1):
+            rec = {"epoch": first_epoch + k - 1, **self._epoch(net, opt, loss_fn, Zt, yt, Tt, tr, rng)}
+            with torch.no_grad():
+                for a, p in zip(avg, params, strict=True):
+                    a += (p.detach() - a) / (k + 1)
+            recs.append(rec)
+        with torch.no_grad():
+            for a, p in zip(avg, params, strict=True):
+                p.copy_(a)
+        bns = [m for m in net.modules() if isinstance(m, nn.modules.batchnorm._BatchNorm)]
+        for bn in bns:
+            bn.reset_running_stats()
+            bn.momentum = None
+        net.train()
+        with torch.no_grad():
+            for lo in range(0, tr.size, 256):
+                net(Zt[torch.from_numpy(tr[lo : lo + 256])])
+        for bn in bns:
+            bn.momentum = 0.1
+        net.eval()
+        return recs
 
     def _augment(self, xb: torch.Tensor, rng: np.random.Generator) -> torch.Tensor:
         """A training batch augmented (``augment=True``): each input gets white noise of a random
@@ -722,18 +832,43 @@ class _TorchWindowModel:
         if not hasattr(self, "net_"):
             return f"{self.name}: not fitted ({self!r})"
         h = self.history_
+        k = int(self.n_members)
+        net = self.net_ if k == 1 else self.net_.members[0]
+        swa = int(self.swa_epochs)
+        swa_text = (
+            f", then averaged with the weights after each of {swa} more epochs (SWA; batch-norm statistics "
+            "re-estimated on the training inputs)"
+            if swa
+            else ""
+        )
+        extras = "".join(
+            t
+            for t, on in (
+                (f", label smoothing {self.label_smoothing:g}", self.label_smoothing),
+                (f", mixup Beta({self.mixup:g}, {self.mixup:g})", self.mixup),
+            )
+            if on
+        )
         lines = [
             f"{self.name}: {type(self).__name__}, {self.n_parameters():,} trainable parameters, "
             f"classes {', '.join(self.classes_)}",
             f"preprocessing: {self._describe_preprocessing()}",
-            "architecture:",
-            *("  " + s for s in str(self.net_).splitlines()),
+            "architecture:"
+            if k == 1
+            else f"architecture: an ensemble of {k} networks (own initialisation and batch order, the same "
+            "validation split) averaged in probability, each:",
+            *("  " + s for s in str(net).splitlines()),
             f"training: {self.n_train_} windows, validation {self.n_val_} windows of {self.n_val_groups_} "
             f"bearings held out by bearing_id; Adam lr {self.lr:g}, weight decay {self.weight_decay:g}, "
-            f"batch {self.batch_size}, seed {self.seed}",
-            f"stopped after {self.n_epochs_} of at most {self.max_epochs} epochs ({self.stopped_by_}); "
-            f"weights of epoch {self.best_epoch_} kept; {self.train_s_:.1f} s",
+            f"batch {self.batch_size}, seed {self.seed}{extras}",
+            f"stopped after {self.n_epochs_ - swa} of at most {self.max_epochs} epochs ({self.stopped_by_}); "
+            f"weights of epoch {self.best_epoch_} kept{swa_text}; {self.train_s_:.1f} s",
         ]
+        if k > 1 and getattr(self, "members_", None):
+            lines.append(
+                "members' best epochs (of epochs run): "
+                + ", ".join(f"{m['best_epoch']} ({m['epochs']})" for m in self.members_)
+            )
         c = getattr(self, "coral_", None)
         if c:
             lines.append(
@@ -776,6 +911,18 @@ class _TorchWindowModel:
         self._check_fitted()
         buf = io.BytesIO()
         torch.save(self.net_.state_dict(), buf)
+        training = {
+            "history": [dict(r) for r in self.history_],
+            "best_epoch": self.best_epoch_,
+            "stopped_by": self.stopped_by_,
+            "n_train": self.n_train_,
+            "n_val": self.n_val_,
+            "n_val_groups": self.n_val_groups_,
+            "train_s": self.train_s_,
+            "coral": getattr(self, "coral_", None),
+        }
+        if getattr(self, "members_", None):
+            training["members"] = [dict(m) for m in self.members_]
         return {
             "name": self.name,
             "state_version": STATE_VERSION,
@@ -785,16 +932,7 @@ class _TorchWindowModel:
             "window": self.window_,
             "fs_hz": self.fs_hz_,
             "preprocessing": self._preprocessing_state(),
-            "training": {
-                "history": [dict(r) for r in self.history_],
-                "best_epoch": self.best_epoch_,
-                "stopped_by": self.stopped_by_,
-                "n_train": self.n_train_,
-                "n_val": self.n_val_,
-                "n_val_groups": self.n_val_groups_,
-                "train_s": self.train_s_,
-                "coral": getattr(self, "coral_", None),
-            },
+            "training": training,
             "adaptation": getattr(self, "adaptation_", None),
             "state_dict": buf.getvalue(),
         }
@@ -831,6 +969,8 @@ class _TorchWindowModel:
             model.n_epochs_ = len(model.history_)
             model.train_s_ = float(tr["train_s"])
             model.coral_ = tr.get("coral")
+            if tr.get("members"):
+                model.members_ = [dict(m) for m in tr["members"]]
             model._set_training_summary()
             if state.get("adaptation"):
                 model.adaptation_ = dict(state["adaptation"])
@@ -842,7 +982,9 @@ class _TorchWindowModel:
             raise FrbdError(f"saved {cls.name} model is incomplete or damaged: {exc}") from None
         with _torch_settings(model.n_threads):
             torch.manual_seed(0)
-            net = model._build_net(model.classes_.size)
+            k = int(model.n_members)
+            nets = [model._build_net(model.classes_.size) for _ in range(k)]
+            net = nets[0] if k == 1 else _Ensemble(nets)
             net.load_state_dict(sd)
             net.eval()
         model.net_ = net
@@ -995,8 +1137,16 @@ class CnnEnvelopeModel(_TorchWindowModel):
         modulation_copies: int = 0,
         floor_orders: float | None = None,
         standardise: str = "per_bin",
+        n_members: int = 1,
+        label_smoothing: float = 0.0,
+        mixup: float = 0.0,
+        swa_epochs: int = 0,
     ) -> None:
         super().__init__(
+            n_members=n_members,
+            label_smoothing=label_smoothing,
+            mixup=mixup,
+            swa_epochs=swa_epochs,
             augment=augment,
             coral_weight=coral_weight,
             modulation_copies=modulation_copies,
