@@ -1028,6 +1028,20 @@ class CnnRawModel(_TorchWindowModel):
     modulation_copies : int
         Shaft-modulated copies of each training window (:func:`shaft_modulated`; needs ``fs``
         and ``speed_rpm``), 0 for none.
+    n_members : int
+        Networks of an ensemble averaged in probability (default 1: one network). Member 0 is
+        the single network of ``seed``; the others have their own initialisation and batch order
+        and the same validation split.
+    label_smoothing : float
+        Label smoothing of the training loss, in [0, 1) (default 0; the validation loss is not
+        smoothed).
+    mixup : float
+        ``a`` of mixup (Zhang et al. 2018): each training batch is mixed with a permutation of
+        itself, inputs and losses, with a weight drawn from Beta(a, a) (default 0: none).
+    swa_epochs : int
+        Stochastic weight averaging: after early stopping, this many more epochs, the weights
+        kept being the mean of the early-stopped ones and those after each extra epoch, with the
+        batch-norm statistics re-estimated on the training inputs (default 0: none).
 
     Attributes
     ----------
@@ -1089,7 +1103,7 @@ class CnnEnvelopeModel(_TorchWindowModel):
         Points of the order axis (default 384, steps of 1/32 order).
     highpass_fraction : float
         High-pass edge before enveloping, as a fraction of the Nyquist frequency (default 0.1).
-    augment, coral_weight, modulation_copies
+    augment, coral_weight, modulation_copies, n_members, label_smoothing, mixup, swa_epochs
         As for :class:`CnnRawModel`.
     floor_orders : float, optional
         Divide each spectrum by its running median over this many orders (its local floor)
