@@ -1272,7 +1272,18 @@ def _map_seeds(run: _Runner, fn, tasks: Sequence[tuple], kwargs: dict) -> None:
     from classify.models import classifiers as models
 
     worker = run.for_worker()
-    done = Parallel(n_jobs=n_jobs, backend="loky")(delayed(_in_worker)(worker, fn, t, kwargs) for t in tasks)
+    # the CNNs' OpenMP threads would spin between their parallel regions and take the other
+    # worker's core: passive waiting in the workers (their scheduling, not their arithmetic)
+    old = os.environ.get("OMP_WAIT_POLICY")
+    os.environ["OMP_WAIT_POLICY"] = "PASSIVE"
+    try:
+        jobs = (delayed(_in_worker)(worker, fn, t, kwargs) for t in tasks)
+        done = Parallel(n_jobs=n_jobs, backend="loky")(jobs)
+    finally:
+        if old is None:
+            os.environ.pop("OMP_WAIT_POLICY", None)
+        else:
+            os.environ["OMP_WAIT_POLICY"] = old
     cache = models.physics_features
     for rows, timings, (hits, misses) in done:
         for key, r in rows.items():
