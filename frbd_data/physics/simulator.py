@@ -59,6 +59,7 @@ from frbd_data.physics._kernels import (
 )
 from frbd_data.physics._kernels_v2 import integrate_v2
 from frbd_data.physics.defects import Spall
+from frbd_data.physics.presets import PHYSICS
 
 G = contact.G_M_S2
 #: the integration rate is at least this multiple of the output rate
@@ -336,20 +337,19 @@ class ModelOptions:
         )
 
 
-#: named physics presets: ``v1`` the default model, ``v2`` every new option on,
-#: ``v2-kinematic-cage`` v2 with the kinematic cage of v1 (multirate stepping and unbalance)
-PHYSICS = ("v1", "v2", "v2-kinematic-cage")
-
-
 def model_for(physics: str, races: str = "flexible", lubrication: str = "grease", **kw) -> ModelOptions:
-    """The ModelOptions of a named physics preset (``v1``: today's default model; ``v2``:
-    :meth:`ModelOptions.v2`; ``v2-kinematic-cage``: v2 with the kinematic cage)."""
+    """The ModelOptions of a named physics preset (:data:`frbd_data.physics.presets.PHYSICS`):
+    ``v1`` today's default model; ``v2`` :meth:`ModelOptions.v2`; ``v2-kinematic-cage`` v2 with
+    the kinematic cage; ``v2-ball-mass`` v2 with balls with mass (``ball_mass``). ``kw`` overrides
+    any field."""
     if physics == "v1":
         return ModelOptions(races, lubrication, **kw)
     if physics == "v2":
         return ModelOptions.v2(races, lubrication, **kw)
     if physics == "v2-kinematic-cage":
         return ModelOptions.v2(races, lubrication, **{"cage": "kinematic", **kw})
+    if physics == "v2-ball-mass":
+        return ModelOptions.v2(races, lubrication, **{"ball_mass": True, **kw})
     raise FrbdError(f"physics must be one of {', '.join(PHYSICS)}, got {physics!r}")
 
 
