@@ -584,6 +584,7 @@ def test_physics_presets_are_sweep_overrides_of_the_default_model():
         "model.multirate": True,
         "model.unbalance_grade_mm_s": 6.3,
     }
+    assert physics_overrides("v2-ball-mass") == {**v2, "model.ball_mass": True}
     # the overrides turn a shipped corpus config into a v2 sweep, and change its hash
     cfg = REPO / "configs" / "cwru_dr.yaml"
     cal = REPO / "configs" / "cwru_dr_calibration_de.yaml"

@@ -77,6 +77,8 @@ def test_default_model_runs_the_v1_kernel(monkeypatch):
     assert model_for("v1", "rigid", "dry") == ModelOptions("rigid", "dry")
     k = model_for("v2-kinematic-cage")
     assert k.cage == "kinematic" and k.multirate and k.unbalance_grade_mm_s == 6.3
+    assert model_for("v2-ball-mass") == ModelOptions.v2(ball_mass=True)
+    assert model_for("v2-ball-mass", "rigid", "dry", ball_mass=False) == ModelOptions.v2("rigid", "dry")
 
     def boom(*a, **k):
         raise AssertionError("the default model must not run the v2 kernel")
@@ -328,3 +330,20 @@ def test_radial_ball_mass_changes_the_paper_case_by_a_few_per_cent():
     assert x[True, 0.4] == pytest.approx(x[False, 0.4], rel=0.05)
     assert x[True, 0.6] == pytest.approx(x[False, 0.6], rel=0.05)
     assert x[True, 0.6] < x[True, 0.4]
+
+
+def test_physics_presets_are_the_cli_choices():
+    """Every preset name has a help line, builds a ModelOptions, and is what the CLIs offer."""
+    from click.testing import CliRunner
+
+    from frbd_data.cli import main
+    from frbd_data.physics.presets import PHYSICS, PHYSICS_HELP
+
+    assert set(PHYSICS) == set(PHYSICS_HELP) and PHYSICS[0] == "v1"
+    for name in PHYSICS:
+        assert model_for(name).uses_v2 == (name != "v1")
+    with pytest.raises(FrbdError, match="physics must be one of v1, v2"):
+        model_for("v3")
+    for cmd in (["benchmark", "--help"], ["reproduce", "paper", "--help"]):
+        out = CliRunner().invoke(main, cmd).output
+        assert "[" + "|".join(PHYSICS) + "]" in out

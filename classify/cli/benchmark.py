@@ -14,6 +14,7 @@ from pathlib import Path
 import click
 
 from frbd_data.cli import echo_json
+from frbd_data.physics.presets import PHYSICS
 
 
 def _summary_lines(out: dict) -> list[str]:
@@ -71,10 +72,11 @@ def _summary_lines(out: dict) -> list[str]:
 )
 @click.option(
     "--physics",
-    type=click.Choice(["v1", "v2", "v2-kinematic-cage"]),
+    type=click.Choice(PHYSICS),
     default=None,
     help="Simulator physics of every corpus (default: the config's physics, v1 = the default "
-    "model); v2 corpora are cached apart from v1 ones.",
+    "model; v2, v2-kinematic-cage, v2-ball-mass as in frbd reproduce paper); corpora of another "
+    "physics are cached apart from v1 ones.",
 )
 def benchmark(config, report_dir, quick, data_root, classifiers, overwrite, as_json, fail_fast, physics):
     """Benchmark every classifier of CONFIG: sim->real per target (with and without unsupervised

@@ -282,7 +282,7 @@ class BenchmarkConfig(_Strict):
     ablation: AblationConfig = Field(default_factory=AblationConfig)
     splits: SplitsConfig = Field(default_factory=SplitsConfig)
     noise: NoiseConfig = Field(default_factory=NoiseConfig)
-    physics: Literal["v1", "v2", "v2-kinematic-cage"] = Field(
+    physics: Literal["v1", "v2", "v2-kinematic-cage", "v2-ball-mass"] = Field(
         "v1",
         description="simulator physics of every corpus (frbd_data.physics.simulator.model_for; "
         "v1: the default model)",
@@ -1355,9 +1355,9 @@ def run_benchmark(
     overwrite : replace an existing report, and re-simulate a cached corpus that is stale or broken
     fail_fast : stop at the first real recording that cannot be loaded or diagnosed
         (:class:`~frbd_data.recordings.loaders.RecordingFailedError`) instead of skipping and listing it
-    physics : simulator physics of every corpus (``v1``, ``v2``, ``v2-kinematic-cage``; default: the
-        config's ``physics``, itself ``v1`` by default); a corpus of another physics than v1 is cached
-        under its name plus ``_<physics>``
+    physics : simulator physics of every corpus (``v1``, ``v2``, ``v2-kinematic-cage``,
+        ``v2-ball-mass``; default: the config's ``physics``, itself ``v1`` by default); a corpus of
+        another physics than v1 is cached under its name plus ``_<physics>``
 
     Returns
     -------

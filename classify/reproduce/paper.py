@@ -1645,8 +1645,9 @@ def reproduce_paper(
         Write into a non-empty ``out_dir``.
     physics : str
         The simulator's physics preset: ``v1`` (the default model), ``v2`` (multirate stepping,
-        shaft unbalance G 6.3, traction-driven cage; :meth:`frbd_data.physics.simulator.ModelOptions.v2`)
-        or ``v2-kinematic-cage`` (v2 with the kinematic cage).
+        shaft unbalance G 6.3, traction-driven cage; :meth:`frbd_data.physics.simulator.ModelOptions.v2`),
+        ``v2-kinematic-cage`` (v2 with the kinematic cage) or ``v2-ball-mass`` (v2 with balls with
+        mass).
 
     Returns
     -------
