@@ -462,3 +462,99 @@ def test_training_stabilisers_change_training_and_stay_deterministic(windows, op
     bad = {"label_smoothing": 1.0, "mixup": -0.1, "swa_epochs": -1}[key]
     with pytest.raises(FrbdError, match=key):
         tm.CnnEnvelopeModel(**fast, **{key: bad}).fit(small)
+
+
+def test_gradient_reversal_flips_the_gradient_sign():
+    """The reversal layer is the identity forward and multiplies the gradient by -lam backward
+    (by hand: d/dx sum(w * x) = w, reversed -lam * w); the DANN schedule 2 / (1 + e^(-10 p)) - 1."""
+    from classify.models.neural import dann_lambda, gradient_reversal
+
+    x = torch.tensor([1.0, -2.0, 3.0], dtype=torch.float64, requires_grad=True)
+    w = torch.tensor([1.0, 2.0, 3.0], dtype=torch.float64)
+    y = gradient_reversal(x, 0.5)
+    assert torch.equal(y.detach(), x.detach())
+    (w * y).sum().backward()
+    assert x.grad.tolist() == [-0.5, -1.0, -1.5]
+    x.grad = None
+    (w * x).sum().backward()  # without the layer: +w
+    assert x.grad.tolist() == [1.0, 2.0, 3.0]
+    assert dann_lambda(0.0) == 0.0
+    assert dann_lambda(0.5) == pytest.approx(2.0 / (1.0 + 0.006737947) - 1.0, rel=1e-8)  # 0.98661
+    assert dann_lambda(1.0) == pytest.approx(0.9999092, rel=1e-6)
+    assert dann_lambda(2.0) == dann_lambda(1.0) and dann_lambda(-1.0) == 0.0  # p clipped to [0, 1]
+
+
+def _noisy_target(windows, seed: int = 1, level: float = 2.0, labels: str | None = "drop") -> Windows:
+    rng = np.random.default_rng(seed)
+    X = windows.X + level * windows.X.std() * rng.standard_normal(windows.X.shape)
+    meta = windows.meta.copy()
+    if labels == "drop":
+        meta = meta.drop(columns=["fault_type"])
+    elif labels == "garbage":
+        meta["fault_type"] = rng.permutation(["x", "normal", "inner", "y"] * (len(meta) // 4 + 1))[
+            : len(meta)
+        ]
+    return Windows(X=X, meta=meta)
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_dann_weight_zero_is_the_network_without_target(windows, name):
+    """dann_weight 0 (the default): target windows given to fit change nothing, bit for bit (the
+    same weights and curve as a fit without them); no DANN metadata."""
+    from classify.models import neural as tm
+
+    small = _subset(windows, np.arange(0, len(windows), 3))
+    fast = {**FAST, "max_epochs": 2}
+    a = getattr(tm, name)(**fast).fit(small)
+    b = getattr(tm, name)(**fast, dann_weight=0.0).fit(small, target=_noisy_target(small))
+    sa, sb = a.net_.state_dict(), b.net_.state_dict()
+    assert list(sa) == list(sb) and all(torch.equal(sa[k], sb[k]) for k in sa)
+    assert a.history_ == b.history_ and b.dann_ is None and "DANN" not in b.explain()
+    assert "dann" not in b.get_state()["training"]
+
+
+def test_dann_fit_with_target_windows_records_and_saves_its_metadata(windows, tmp_path):
+    """dann_weight > 0 with unlabelled target windows: another network, deterministic, with the
+    domain classifier's curve in the history and the reversal strength rising with the schedule;
+    the metadata (weight, unlabelled windows) saved and explained, the domain head not saved."""
+    from classify.models import neural as tm
+    from classify.models.classifiers import load_classifier, save_model
+
+    small = _subset(windows, np.arange(0, len(windows), 3))
+    target = _noisy_target(small)
+    kw = {**FAST, "max_epochs": 3, "patience": 3, "standardise": "global", "floor_orders": 1.0}
+    plain = tm.CnnEnvelopeModel(**kw).fit(small)
+    a = tm.CnnEnvelopeModel(**kw, dann_weight=1.0).fit(small, target=target)
+    b = tm.CnnEnvelopeModel(**kw, dann_weight=1.0).fit(small, target=target)
+    np.testing.assert_array_equal(a.predict_proba(small), b.predict_proba(small))
+    assert not np.array_equal(a.predict_proba(small), plain.predict_proba(small))
+    assert a.dann_["weight"] == 1.0 and a.dann_["n_target_windows"] == len(target)
+    assert a.coral_ is None
+    lams = [r["dann_lambda"] for r in a.history_]
+    assert lams == sorted(lams) and 0.9 < lams[-1] <= 1.0  # p at the last batch: (3 - 1/n) / 3
+    assert all(0.0 <= r["domain_accuracy"] <= 1.0 and r["domain_loss"] > 0 for r in a.history_)
+    text = a.explain()
+    assert "DANN" in text and f"{len(target)} unlabelled target windows" in text
+    assert set(a.net_.state_dict()) == set(plain.net_.state_dict())  # no domain head in the model
+    back = load_classifier(save_model(a, tmp_path / "dann.safetensors"))
+    np.testing.assert_array_equal(back.predict_proba(small), a.predict_proba(small))
+    assert back.dann_ == a.dann_ and back.get_params()["dann_weight"] == 1.0 and "DANN" in back.explain()
+    ada = a.adapted(target)  # the benchmark's DANN + AdaBN
+    assert ada.dann_ == a.dann_ and "AdaBN" in ada.explain() and "DANN" in ada.explain()
+    with pytest.raises(FrbdError, match="dann_weight"):
+        tm.CnnEnvelopeModel(**kw, dann_weight=-1.0).fit(small, target=target)
+
+
+def test_dann_never_reads_the_target_labels(windows):
+    """The DANN path with target windows whose labels are garbage, absent or the true ones trains the
+    very same network: the target's labels are never read (the domain labels are source/target)."""
+    from classify.models import neural as tm
+
+    small = _subset(windows, np.arange(0, len(windows), 3))
+    kw = {**FAST, "max_epochs": 2, "dann_weight": 1.0}
+    fits = [
+        tm.CnnRawModel(**kw).fit(small, target=_noisy_target(small, labels=lab))
+        for lab in ("garbage", "drop", None)
+    ]
+    for other in fits[1:]:
+        np.testing.assert_array_equal(other.predict_proba(small), fits[0].predict_proba(small))

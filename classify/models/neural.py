@@ -37,7 +37,14 @@ from torch import nn
 
 from frbd_data.errors import FrbdError
 
-__all__ = ["CnnEnvelopeModel", "CnnRawModel", "STATE_VERSION", "coral_loss"]
+__all__ = [
+    "CnnEnvelopeModel",
+    "CnnRawModel",
+    "STATE_VERSION",
+    "coral_loss",
+    "dann_lambda",
+    "gradient_reversal",
+]
 
 #: Version of the dict written by ``get_state``; ``from_state`` refuses other versions.
 STATE_VERSION = 1
@@ -287,6 +294,45 @@ def coral_loss(source: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return ((cov(source) - cov(target)) ** 2).sum() / (4.0 * d * d)
 
 
+class _GradientReversal(torch.autograd.Function):
+    """The identity forward; the gradient times ``-lam`` backward (Ganin & Lempitsky 2015)."""
+
+    @staticmethod
+    def forward(ctx, x: torch.Tensor, lam: float) -> torch.Tensor:  # type: ignore[override]
+        ctx.lam = float(lam)
+        return x.view_as(x)
+
+    @staticmethod
+    def backward(ctx, grad: torch.Tensor) -> tuple[torch.Tensor, None]:  # type: ignore[override]
+        return -ctx.lam * grad, None
+
+
+def gradient_reversal(x: torch.Tensor, lam: float = 1.0) -> torch.Tensor:
+    """The gradient reversal layer of DANN (Ganin & Lempitsky 2015): ``x`` unchanged in the forward
+    pass, the incoming gradient multiplied by ``-lam`` in the backward pass, so that the layers
+    before it learn to *increase* the loss of what comes after it (the domain classifier)."""
+    return _GradientReversal.apply(x, lam)
+
+
+def dann_lambda(progress: float) -> float:
+    """The DANN schedule of the reversal's strength, ``2 / (1 + exp(-10 p)) - 1`` for the training
+    progress ``p`` in [0, 1] (clipped): 0 at the start, 0.987 at ``p = 0.5``, towards 1 at the end
+    (Ganin & Lempitsky 2015, section 5.2.2), so that the domain classifier's noisy early gradient
+    does not disturb the features before they classify the source."""
+    p = min(max(float(progress), 0.0), 1.0)
+    return 2.0 / (1.0 + math.exp(-10.0 * p)) - 1.0
+
+
+#: Hidden units of the DANN domain classifier on the penultimate features.
+DANN_HIDDEN = 32
+
+
+def _domain_head(n_features: int) -> nn.Module:
+    """The DANN domain classifier: penultimate features -> 32 ReLU units -> one logit (target vs
+    source). Trained with the network, used only during training (not saved)."""
+    return nn.Sequential(nn.Linear(n_features, DANN_HIDDEN), nn.ReLU(), nn.Linear(DANN_HIDDEN, 1))
+
+
 # ---- validation split --------------------------------------------------------------------
 def grouped_validation_split(
     y: np.ndarray, groups: np.ndarray, val_fraction: float, rng: np.random.Generator
@@ -332,6 +378,7 @@ class _TorchWindowModel:
         "n_threads",
         "augment",
         "coral_weight",
+        "dann_weight",
         "modulation_copies",
         "n_members",
         "label_smoothing",
@@ -358,8 +405,10 @@ class _TorchWindowModel:
         label_smoothing: float = 0.0,
         mixup: float = 0.0,
         swa_epochs: int = 0,
+        dann_weight: float = 0.0,
     ) -> None:
         self.seed = seed
+        self.dann_weight = dann_weight
         self.n_members = n_members
         self.label_smoothing = label_smoothing
         self.mixup = mixup
@@ -412,7 +461,7 @@ class _TorchWindowModel:
             isinstance(self.patience, (int, np.integer)) and self.patience >= 1,
             f"patience must be an int >= 1 epochs, got {self.patience!r}",
         )
-        for p in ("lr", "weight_decay", "val_fraction", "coral_weight"):
+        for p in ("lr", "weight_decay", "val_fraction", "coral_weight", "dann_weight"):
             v = getattr(self, p)
             need(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0, f"{p} must be >= 0, got {v!r}")
         need(self.lr > 0, f"lr must be > 0, got {self.lr!r}")
@@ -484,7 +533,11 @@ class _TorchWindowModel:
             Unlabelled windows of a target domain (their labels are not read): with
             ``coral_weight`` > 0, deep CORAL (Sun & Saenko 2016) adds to the loss of every batch
             ``coral_weight`` times the distance between the covariances of the penultimate
-            features of the source batch and of a random target batch.
+            features of the source batch and of a random target batch; with ``dann_weight`` > 0,
+            DANN (Ganin & Lempitsky 2015) adds ``dann_weight`` times the loss of a small domain
+            classifier (source or target?) on those features, reached through a gradient reversal
+            layer of strength :func:`dann_lambda` of the training progress (epochs over
+            ``max_epochs``), so the features learn to hide the domain.
 
         Returns
         -------
@@ -532,7 +585,7 @@ class _TorchWindowModel:
         self._fit_stats(F[tr])
         Z = self._apply_stats(F)
         Zt = None
-        if target is not None and float(self.coral_weight) > 0:
+        if target is not None and (float(self.coral_weight) > 0 or float(self.dann_weight) > 0):
             Xt, meta_t = _check_windows(self.name, target, self._META)
             if Xt.shape[1] != X.shape[1]:
                 raise FrbdError(
@@ -560,7 +613,20 @@ class _TorchWindowModel:
                 net = _Ensemble(members)
                 self.members_ = summary
         self.coral_ = (
-            None if Zt is None else {"weight": float(self.coral_weight), "n_target_windows": int(Zt.shape[0])}
+            None
+            if Zt is None or not float(self.coral_weight)
+            else {"weight": float(self.coral_weight), "n_target_windows": int(Zt.shape[0])}
+        )
+        self.dann_ = (
+            None
+            if Zt is None or not float(self.dann_weight)
+            else {
+                "weight": float(self.dann_weight),
+                "n_target_windows": int(Zt.shape[0]),
+                "schedule": "2/(1+exp(-10 p))-1, p = epochs done / max_epochs",
+                "domain_head": f"{(net if int(self.n_members) == 1 else net.members[0])[-1].in_features}"
+                f"-{DANN_HIDDEN}-1 MLP on the penultimate features (used in training only, not saved)",
+            }
         )
         self.net_ = net
         self.n_train_, self.n_val_ = int(tr.size), int(va.size)
@@ -601,7 +667,12 @@ class _TorchWindowModel:
         Zt = torch.from_numpy(np.ascontiguousarray(Z))
         Tt = None if target is None else torch.from_numpy(np.ascontiguousarray(target))
         yt = torch.from_numpy(y_idx.astype(np.int64))
-        opt = torch.optim.Adam(net.parameters(), lr=float(self.lr), weight_decay=float(self.weight_decay))
+        head = None
+        if Tt is not None and float(self.dann_weight) > 0:
+            with torch.random.fork_rng(devices=[]):  # the net's own random stream (dropout) unchanged
+                head = _domain_head(int(net[-1].in_features))
+        params = list(net.parameters()) + ([] if head is None else list(head.parameters()))
+        opt = torch.optim.Adam(params, lr=float(self.lr), weight_decay=float(self.weight_decay))
         loss_fn = nn.CrossEntropyLoss()
         train_loss = (
             nn.CrossEntropyLoss(label_smoothing=float(self.label_smoothing))
@@ -612,7 +683,7 @@ class _TorchWindowModel:
         best_loss, best_epoch, best_state, bad = math.inf, 0, None, 0
         stop = "max_epochs"
         for epoch in range(1, int(self.max_epochs) + 1):
-            rec = {"epoch": epoch, **self._epoch(net, opt, train_loss, Zt, yt, Tt, tr, rng)}
+            rec = {"epoch": epoch, **self._epoch(net, opt, train_loss, Zt, yt, Tt, tr, rng, head, epoch)}
             if va.size:
                 logits = self._logits(net, Zt[torch.from_numpy(va)])
                 vl = float(loss_fn(logits, yt[torch.from_numpy(va)]))
@@ -632,18 +703,26 @@ class _TorchWindowModel:
         else:
             best_epoch = len(history)
         if int(self.swa_epochs):
-            history += self._swa(net, opt, train_loss, Zt, yt, Tt, tr, rng, first_epoch=len(history) + 1)
+            history += self._swa(
+                net, opt, train_loss, Zt, yt, Tt, tr, rng, first_epoch=len(history) + 1, head=head
+            )
         self.history_ = history
         self.best_epoch_ = best_epoch
         self.stopped_by_ = stop if va.size else "max_epochs (no validation split: one bearing per class)"
         self.n_epochs_ = len(history)
 
-    def _epoch(self, net, opt, loss_fn, Zt, yt, Tt, tr, rng) -> dict[str, float]:
-        """One pass over the training rows ``tr`` in a random order: ``train_loss``, ``train_accuracy``."""
+    def _epoch(self, net, opt, loss_fn, Zt, yt, Tt, tr, rng, head=None, epoch: int = 1) -> dict[str, float]:
+        """One pass over the training rows ``tr`` in a random order: ``train_loss``, ``train_accuracy``
+        (and, with a DANN domain ``head``, ``domain_loss``, ``domain_accuracy`` and ``dann_lambda``,
+        the reversal's strength at the epoch's end)."""
         net.train()
+        if head is not None:
+            head.train()
         bs = int(self.batch_size)
         perm = tr[rng.permutation(tr.size)]
         tot_loss, tot_ok, tot_n = 0.0, 0, 0
+        dom_loss, dom_ok, dom_n, lam_d = 0.0, 0, 0, 0.0
+        n_batches = max(1, -(-perm.size // bs))
         for lo in range(0, perm.size, bs):
             idx = torch.from_numpy(perm[lo : lo + bs])
             if idx.numel() < 2:  # batch norm needs two samples
@@ -664,15 +743,32 @@ class _TorchWindowModel:
                 h = net[:-1](xb)
                 out = net[-1](h)
                 tb = Tt[torch.from_numpy(rng.integers(0, Tt.shape[0], size=max(2, idx.numel())))]
-                loss = self._class_loss(loss_fn, out, yb, lam, partner) + float(
-                    self.coral_weight
-                ) * coral_loss(h, net[:-1](tb))
+                ht = net[:-1](tb)
+                loss = self._class_loss(loss_fn, out, yb, lam, partner)
+                if float(self.coral_weight):
+                    loss = loss + float(self.coral_weight) * coral_loss(h, ht)
+                if head is not None:  # DANN: the domain classifier through the gradient reversal
+                    lam_d = dann_lambda((epoch - 1 + lo // bs / n_batches) / int(self.max_epochs))
+                    d = head(gradient_reversal(torch.cat([h, ht]), lam_d))[:, 0]
+                    dy = torch.cat([torch.zeros(h.shape[0]), torch.ones(ht.shape[0])])
+                    dl = nn.functional.binary_cross_entropy_with_logits(d, dy)
+                    loss = loss + float(self.dann_weight) * dl
+                    dom_loss += float(dl.detach()) * d.numel()
+                    dom_ok += int(((d > 0).float() == dy).sum())
+                    dom_n += d.numel()
             loss.backward()
             opt.step()
             tot_loss += float(loss.detach()) * idx.numel()
             tot_ok += int((out.argmax(1) == yb).sum())
             tot_n += idx.numel()
-        return {"train_loss": tot_loss / max(tot_n, 1), "train_accuracy": tot_ok / max(tot_n, 1)}
+        rec = {"train_loss": tot_loss / max(tot_n, 1), "train_accuracy": tot_ok / max(tot_n, 1)}
+        if head is not None:
+            rec.update(
+                domain_loss=dom_loss / max(dom_n, 1),
+                domain_accuracy=dom_ok / max(dom_n, 1),
+                dann_lambda=lam_d,
+            )
+        return rec
 
     @staticmethod
     def _class_loss(loss_fn, out, yb, lam: float, partner) -> torch.Tensor:
@@ -680,7 +776,9 @@ class _TorchWindowModel:
             return loss_fn(out, yb)
         return lam * loss_fn(out, yb) + (1.0 - lam) * loss_fn(out, yb[partner])
 
-    def _swa(self, net, opt, loss_fn, Zt, yt, Tt, tr, rng, *, first_epoch: int) -> list[dict[str, float]]:
+    def _swa(
+        self, net, opt, loss_fn, Zt, yt, Tt, tr, rng, *, first_epoch: int, head=None
+    ) -> list[dict[str, float]]:
         """Stochastic weight averaging (Izmailov et al. 2018) from the early-stopped weights:
         ``swa_epochs`` more epochs at the same learning rate, the weights kept are the mean of the
         early-stopped ones and those after each extra epoch, and the batch-norm statistics are then
@@ -689,7 +787,8 @@ class _TorchWindowModel:
         avg = [p.detach().clone() for p in params]
         recs = []
         for k in range(1, int(self.swa_epochs) + 1):
-            rec = {"epoch": first_epoch + k - 1, **self._epoch(net, opt, loss_fn, Zt, yt, Tt, tr, rng)}
+            e = first_epoch + k - 1
+            rec = {"epoch": e, **self._epoch(net, opt, loss_fn, Zt, yt, Tt, tr, rng, head, e)}
             with torch.no_grad():
                 for a, p in zip(avg, params, strict=True):
                     a += (p.detach() - a) / (k + 1)
@@ -875,6 +974,19 @@ class _TorchWindowModel:
                 f"deep CORAL during training: weight {c['weight']:g}, {c['n_target_windows']} unlabelled "
                 "target windows"
             )
+        dn = getattr(self, "dann_", None)
+        if dn:
+            last = next((r for r in reversed(h) if "domain_accuracy" in r), None)
+            acc = (
+                ""
+                if last is None
+                else f"; domain classifier accuracy {last['domain_accuracy']:.3f} in the last epoch"
+            )
+            lines.append(
+                f"DANN during training (domain-adversarial, gradient reversal): weight {dn['weight']:g}, "
+                f"{dn['n_target_windows']} unlabelled target windows (their labels not read), reversal "
+                f"strength {dn['schedule']}, domain classifier {dn['domain_head']}{acc}"
+            )
         a = getattr(self, "adaptation_", None)
         if a:
             lines.append(
@@ -921,6 +1033,8 @@ class _TorchWindowModel:
             "train_s": self.train_s_,
             "coral": getattr(self, "coral_", None),
         }
+        if getattr(self, "dann_", None):
+            training["dann"] = dict(self.dann_)
         if getattr(self, "members_", None):
             training["members"] = [dict(m) for m in self.members_]
         return {
@@ -969,6 +1083,7 @@ class _TorchWindowModel:
             model.n_epochs_ = len(model.history_)
             model.train_s_ = float(tr["train_s"])
             model.coral_ = tr.get("coral")
+            model.dann_ = tr.get("dann")
             if tr.get("members"):
                 model.members_ = [dict(m) for m in tr["members"]]
             model._set_training_summary()
@@ -1025,6 +1140,10 @@ class CnnRawModel(_TorchWindowModel):
         Noise of a random level and a random gain on every training batch.
     coral_weight : float
         Weight of the deep CORAL loss when ``fit`` is given unlabelled ``target`` windows.
+    dann_weight : float
+        Weight of the DANN domain-classifier loss (through a gradient reversal layer) when ``fit``
+        is given unlabelled ``target`` windows (default 0: none; the domain classifier is not
+        saved).
     modulation_copies : int
         Shaft-modulated copies of each training window (:func:`shaft_modulated`; needs ``fs``
         and ``speed_rpm``), 0 for none.
@@ -1103,7 +1222,7 @@ class CnnEnvelopeModel(_TorchWindowModel):
         Points of the order axis (default 384, steps of 1/32 order).
     highpass_fraction : float
         High-pass edge before enveloping, as a fraction of the Nyquist frequency (default 0.1).
-    augment, coral_weight, modulation_copies, n_members, label_smoothing, mixup, swa_epochs
+    augment, coral_weight, dann_weight, modulation_copies, n_members, label_smoothing, mixup, swa_epochs
         As for :class:`CnnRawModel`.
     floor_orders : float, optional
         Divide each spectrum by its running median over this many orders (its local floor)
@@ -1155,8 +1274,10 @@ class CnnEnvelopeModel(_TorchWindowModel):
         label_smoothing: float = 0.0,
         mixup: float = 0.0,
         swa_epochs: int = 0,
+        dann_weight: float = 0.0,
     ) -> None:
         super().__init__(
+            dann_weight=dann_weight,
             n_members=n_members,
             label_smoothing=label_smoothing,
             mixup=mixup,
