@@ -146,33 +146,38 @@ def reference_integrate_v2(
                     )  # fmt: skip
             xl = -s
             if ball_dyn:
-                # the ball a body between two contacts: outer deflection zb - uo - drop_o, inner
-                # ui - zb - drop_i + (r0 - a0 + h); each film damper twice the series value
+                # the ball a body between two contacts, along the contact line at cos(alpha) = r / a
+                # (the massless ball's geometry: radial distance r and axial offset of the groove
+                # centres, a = hypot(r, axial)): outer deflection zb - cos(alpha) (uo + drop_o), inner
+                # (a - a0) - the outer one; each film damper twice the series value
                 kap = np.interp(xl, tab_x, kappa_tab)
                 c_film = 2.0 * np.interp(xl, tab_x, cehl_tab)
-                gap = r0_m - a0_m + np.interp(xl, tab_x, film_tab)
+                r = r0_m + u - drop + np.interp(xl, tab_x, film_tab)
+                a = math.hypot(r, axial_m)
+                ca = r / a
+                d_tot = a - a0_m
                 if start:  # where the quasi-static split of the kernel leaves the ball at t = 0
-                    d_tot = u - drop + gap
                     q_el = k_total * kap * d_tot**1.5 if d_tot > 0 else 0.0
-                    q_o = q_el + (1 - s_i) * fc if q_el - s_i * fc > 0 else fc
-                    z_start[j] = uo + drop_o + (q_o / (k_out * kap)) ** (2 / 3)
+                    q_o = q_el + (1 - s_i) * fc * ca if q_el - s_i * fc * ca > 0 else fc * ca
+                    z_start[j] = ca * (uo + drop_o) + (q_o / (k_out * kap)) ** (2 / 3)
                     continue
-                q_o = kv(zb[j] - uo - drop_o, vb[j] - vo, k_out * kap, c_film)
-                q_i = kv(ui - zb[j] - (drop - drop_o) + gap, vi - vb[j], k_in * kap, c_film)
-                acc_b[j] = (q_i - q_o + fc) / m_ball
+                d_o = zb[j] - ca * (uo + drop_o)
+                q_o = kv(d_o, vb[j] - ca * vo, k_out * kap, c_film)
+                q_i = kv(d_tot - d_o, ca * vi - vb[j], k_in * kap, c_film)
+                acc_b[j] = (q_i - q_o + fc * ca) / m_ball
                 loads[j] = q_i
-                fx -= q_i * c
-                fy -= q_i * s
-                gen[0] += q_o * c
-                gen[1] += q_o * s
+                fx -= q_i * ca * c
+                fy -= q_i * ca * s
+                gen[0] += q_o * ca * c
+                gen[1] += q_o * ca * s
                 for n in range(2, n_outer + 1):
                     io = i_outer + 2 * (n - 2)
-                    gen[io] += q_o * math.cos(n * psi)
-                    gen[io + 1] += q_o * math.sin(n * psi)
+                    gen[io] += q_o * ca * math.cos(n * psi)
+                    gen[io + 1] += q_o * ca * math.sin(n * psi)
                 for n in range(2, n_inner + 1):
                     ii = i_inner + 2 * (n - 2)
-                    gen[ii] -= q_i * math.cos(n * psi)
-                    gen[ii + 1] -= q_i * math.sin(n * psi)
+                    gen[ii] -= q_i * ca * math.cos(n * psi)
+                    gen[ii + 1] -= q_i * ca * math.sin(n * psi)
                 continue
             r = r0_m + u - drop + np.interp(xl, tab_x, film_tab)
             a = math.hypot(r, axial_m)

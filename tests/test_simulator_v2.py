@@ -229,11 +229,26 @@ def test_ball_radial_frequency_and_centrifugal_split_by_hand():
     assert _quasi_static_split(-2.0, 1.0, 0.5112) == (0.0, 1.0)
 
 
+def test_balls_with_mass_under_an_axial_preload_follow_their_contact_line():
+    """Healthy 6203 at 1797 rpm, 50 N radial and 100 N axial: every ball is loaded, and away from a
+    defect a ball with mass carries the massless ball's load less the centrifugal force's share
+    on its contact line, s_i F_c cos(alpha) (s_i = 0.5112, hand calculation above; the axial
+    offset of the rings is held at its quasi-static value, so nothing restores the load)."""
+    quiet = Sensor(noise_std_m_s2=0.0)
+    op = Operating(axial_load_n=100.0)
+    runs = [simulate(B, op, None, ModelOptions.v2(ball_mass=bm), 0.1, 12_000, 1, outputs=True, sensor=quiet)
+            for bm in (False, True)]  # fmt: skip
+    massless, massive = (r.ball_load_n for r in runs)
+    assert massless.min() > 40.0  # the preload loads every ball
+    share = float(np.mean(massless - massive)) / (0.5112 * sim.centrifugal_force_n(B, 1797.0))
+    assert 0.9 < share < 1.0  # cos(alpha): measured 0.974
+    rms = [float(np.sqrt(np.mean(r.acceleration**2))) for r in runs]
+    assert rms[1] == pytest.approx(rms[0], rel=0.05)
+
+
 def test_bad_ball_mass_options_raise_clear_errors():
     with pytest.raises(FrbdError, match="ball_mass must be true or false"):
         ModelOptions(ball_mass="yes")
-    with pytest.raises(FrbdError, match="ball_mass is built for radial contacts"):
-        simulate(B, Operating(axial_load_n=20.0), OUTER, ModelOptions(ball_mass=True), 0.01, 12_000)
     assert ModelOptions(ball_mass=True).uses_v2
 
 
@@ -254,19 +269,21 @@ def _every_ball_a_body(monkeypatch):
     monkeypatch.setattr(sim, "_INTEGRATOR_V2", kernel)
 
 
-@pytest.mark.parametrize("lubrication", ["dry", "grease"])
-def test_ball_mass_kernel_matches_slow_reference_ode(monkeypatch, lubrication):
+@pytest.mark.parametrize("lubrication, axial_load_n", [("dry", 0.0), ("grease", 0.0), ("grease", 60.0)])
+def test_ball_mass_kernel_matches_slow_reference_ode(monkeypatch, lubrication, axial_load_n):
     """Balls 20x heavier than steel (a 2 kHz-lower radial mode and a 1.9 N centrifugal force, so
     that the ball's inertia shows in the loads): with every ball a body the kernel integrates the
     twin's equations to second order in the step; with its default of balls following their
-    contacts away from a defect it stays within a few per cent (the quasi-static approximation)."""
+    contacts away from a defect it stays within a few per cent (the quasi-static approximation).
+    Under an axial preload each ball moves along its contact line (the same equations in both)."""
     from dataclasses import replace
 
     from reference_model_v2 import reference_integrate_v2
 
     heavy = replace(B, density_kg_m3=20 * 7850.0)
     kw = dict(
-        bearing=heavy, operating=Operating(slip=0.0), defects=Spall("outer", 0.3, 0.4, 0.05, angle_deg=15),
+        bearing=heavy, operating=Operating(slip=0.0, axial_load_n=axial_load_n),
+        defects=Spall("outer", 0.3, 0.4, 0.05, angle_deg=15),
         duration_s=0.008, fs_hz=12_000, seed=0, outputs=True, sensor=QUIET,
     )  # fmt: skip
     model = dict(multirate=True, ball_mass=True, cage="traction", unbalance_grade_mm_s=40.0)

@@ -371,18 +371,3 @@ def test_sweep_with_the_v2_model_options_runs_and_records_them(tmp_path):
         assert ds.config["model"][k] == v, k
     manifest = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
     assert manifest["frbd"]["config"]["model"]["ball_mass"] is True
-
-
-def test_balls_with_mass_under_axial_load_are_refused_before_anything_simulates(tmp_path):
-    """ball_mass is built for radial contacts: a sweep that gives it an axial load fails at
-    expansion, naming the block and the case, instead of failing case by case while it runs."""
-    model = {"multirate": True, "ball_mass": True}
-    cfg = {"name": "bm", "bearing": "6205-2RS", "duration_s": 0.05, "model": model}
-    cfg["sweep"] = {"axes": {"location": ["outer"], "axial_load_n": [0.0, 100.0]}}
-    where = r"case 1 \(location=outer, axial_load_n=100\): "
-    with pytest.raises(FrbdError, match=where + "model.ball_mass is built for radial contacts"):
-        expand(spec_of(cfg))
-    out = tmp_path / "bm"
-    with pytest.raises(FrbdError, match="axial_load_n must be 0, got 100 N"):
-        run_sweep(write_config(tmp_path / "bm.yaml", cfg), out, workers=1)
-    assert not out.exists() or not any(out.glob("*.parquet"))

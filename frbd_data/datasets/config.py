@@ -743,7 +743,7 @@ def _case(bearing: Bearing, sec: Mapping) -> Case:
     m = dict(sec["model"])
     m["lubricant"] = Lubricant(**m["lubricant"])
     s = {k: tuple(v) if isinstance(v, list) else v for k, v in sec["sensor"].items()}
-    case = Case(
+    return Case(
         bearing=bearing,
         operating=Operating(**sec["operating"]),
         defects=defects,
@@ -751,13 +751,6 @@ def _case(bearing: Bearing, sec: Mapping) -> Case:
         rig=Rig(**sec["rig"]),
         sensor=Sensor(**s),
     )
-    if case.model.ball_mass and case.operating.axial_load_n > 0:
-        # simulate() refuses it too; said here, before a sweep simulates anything
-        raise FrbdError(
-            "model.ball_mass is built for radial contacts: axial_load_n must be 0, got "
-            f"{case.operating.axial_load_n:g} N"
-        )
-    return case
 
 
 def _resolve_bearing(name: str, base_dir) -> Bearing:

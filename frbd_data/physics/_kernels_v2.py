@@ -35,7 +35,11 @@ speed is advanced implicitly (linearised traction), so it is stable at any step.
 random slip of the default model is kept on top (pocket play).
 
 Balls with mass (``ball_dyn`` 1; ``m_ball`` kg, ``k_in``/``k_out`` the Hertz constants of the two
-contacts, N/m^1.5). A ball in a refinement window is a body with a radial position and velocity
+contacts, N/m^1.5). A ball in a refinement window is a body with a position and velocity along its
+contact line (radial without axial load; at the contact angle alpha of the massless ball's
+geometry, cos alpha = r / sqrt(r^2 + axial^2), under an axial load: the raceways' radial motion,
+the drops and the centrifugal force projected on the line, the two deflections summing to the
+massless ball's approach, the loads' radial components cos alpha x load on the rings)
 between two Kelvin-Voigt Hertz contacts (``_ball_contacts``; their damping acts on it implicitly)
 and the centrifugal force m_ball r_pitch omega_cage^2; it starts where the quasi-static split
 leaves it (``_ball_start``). Elsewhere it follows its contacts: the series law of the default
@@ -307,6 +311,7 @@ def integrate_v2(
     st_vi = np.zeros(nb)
     st_dropo = np.zeros(nb)
     st_ko = np.zeros(nb)
+    st_fc = np.zeros(nb)
     inv_mb = 1.0 / m_ball if bm else 0.0
     s_i = k_in ** (2.0 / 3.0) / (k_in ** (2.0 / 3.0) + k_out ** (2.0 / 3.0)) if bm else 0.0
     fc = 0.0
@@ -618,18 +623,33 @@ def integrate_v2(
             delta = a - a0_m
             if bm:
                 clear[j] = False
-                # ---- a ball with mass between its two contacts (axial_m is 0) ----
-                uo = qc[0] * cj + qc[1] * sj + uom
-                vo = vp[0] * cj + vp[1] * sj + vom
+                # ---- a ball with mass between its two contacts ----
+                # along the contact line, at cos(alpha) = ratio to the radial direction (1 when
+                # radial): the raceways' radial motion and the drops projected on it, the total
+                # approach of the two contacts that of the massless ball (delta), the centrifugal
+                # force's component; the contact loads' radial components ratio x load
+                uo = (qc[0] * cj + qc[1] * sj + uom) * ratio
+                vo = (vp[0] * cj + vp[1] * sj + vom) * ratio
+                dul = du * ratio
+                dro = drop_o * ratio
+                fcl = fc * ratio
                 kapf = kappa_tab[iu] + (kappa_tab[iu1] - kappa_tab[iu]) * wt
                 c_film = 2.0 * (cehl_tab[iu] + (cehl_tab[iu1] - cehl_tab[iu]) * wt)  # two in series: cehl
                 if dyn[j]:
-                    hf = film_tab[iu] + (film_tab[iu1] - film_tab[iu]) * wt
+                    if axial_m == 0.0:
+                        hf = film_tab[iu] + (film_tab[iu1] - film_tab[iu]) * wt
+                        ui = u + uo
+                        dri = drop - drop_o
+                        gap = r0_m - a0_m + hf
+                    else:
+                        ui = delta + uo + dro  # the inner deflection delta - (zb - uo - dro)
+                        dri = 0.0
+                        gap = 0.0
                     q_i, q_o, kt_i, kt_o, _ = _ball_contacts(
-                        zb[j], vzb[j], h * inv_mb, u + uo, uo, du + vo, vo, drop - drop_o, drop_o,
-                        r0_m - a0_m + hf, k_in * kapf, k_out * kapf, eta_over_omega, c_film, fc,
+                        zb[j], vzb[j], h * inv_mb, ui, uo, dul + vo, vo, dri, dro,
+                        gap, k_in * kapf, k_out * kapf, eta_over_omega, c_film, fcl,
                     )  # fmt: skip
-                    fb[j] = q_i - q_o + fc
+                    fb[j] = q_i - q_o + fcl
                     if kt_i + kt_o > 0.0:
                         k_dyn += kt_i * kt_o / (kt_i + kt_o)
                 else:
@@ -639,20 +659,23 @@ def integrate_v2(
                         sq = math.sqrt(delta)
                         kap = k_total * kapf
                         f_el = kap * delta * sq
-                        f = f_el + (eta_over_omega * 1.5 * kap * sq + 0.5 * c_film) * du
+                        f = f_el + (eta_over_omega * 1.5 * kap * sq + 0.5 * c_film) * dul
                         k_dyn += 1.5 * kap * sq
-                    q_i, q_o = _quasi_static_split(f, fc, s_i)
+                    q_i, q_o = _quasi_static_split(f, fcl, s_i)
                     st_qel[j] = f_el
                     st_uo[j] = uo
                     st_vo[j] = vo
-                    st_vi[j] = du + vo
-                    st_dropo[j] = drop_o
+                    st_vi[j] = dul + vo
+                    st_dropo[j] = dro
                     st_ko[j] = k_out * kapf
+                    st_fc[j] = fcl
                 ball_force[j] = q_i
                 q_sum += q_i
-                fx -= q_i * cj
-                fy -= q_i * sj
-                _add_ball_forces(gen, q_o, q_i, cj, sj, cn, sn, i_outer, n_outer, i_inner, n_inner)
+                fx -= q_i * ratio * cj
+                fy -= q_i * ratio * sj
+                _add_ball_forces(
+                    gen, q_o * ratio, q_i * ratio, cj, sj, cn, sn, i_outer, n_outer, i_inner, n_inner
+                )
                 continue
             if delta <= 0.0:
                 continue
@@ -781,11 +804,15 @@ def integrate_v2(
                     iu = np.uint64(it)  # unsigned: no wraparound code
                     iu1 = iu + U1
                     ko = k_out * (kappa_tab[iu] + (kappa_tab[iu1] - kappa_tab[iu]) * wt)
-                    zb[j], vzb[j] = _ball_start(0.0, fc, s_i, ko, uo, 0.0, vo, vo)
+                    rc = 1.0  # cos(alpha) of its contact line (the rigid-body approach only)
+                    if axial_m != 0.0:
+                        rr = max(r0_m + u_b[j], 0.0)
+                        rc = rr / math.sqrt(rr * rr + axial_m * axial_m)
+                    zb[j], vzb[j] = _ball_start(0.0, fc * rc, s_i, ko, uo * rc, 0.0, vo * rc, vo * rc)
                     fb[j] = 0.0
                 elif inwin and not dyn[j]:
                     zb[j], vzb[j] = _ball_start(
-                        st_qel[j], fc, s_i, st_ko[j], st_uo[j], st_dropo[j], st_vo[j], st_vi[j]
+                        st_qel[j], st_fc[j], s_i, st_ko[j], st_uo[j], st_dropo[j], st_vo[j], st_vi[j]
                     )
                     fb[j] = 0.0
                 dyn[j] = inwin

@@ -253,7 +253,8 @@ class ModelOptions:
     with mass and a radial degree of freedom between its two contacts (Kelvin-Voigt Hertz contacts,
     centrifugal force m_b (d_m/2) omega_cage^2 on it) while it is on or near a defect, where the
     multirate kernel refines the step; elsewhere it follows its contacts (quasi-static, with the
-    centrifugal force split between them); radial loads only (``axial_load_n`` 0)."""
+    centrifugal force split between them); under an axial load the ball moves along its contact
+    line (the contact angle of the massless ball's geometry)."""
 
     races: str = "flexible"
     lubrication: str = "grease"
@@ -872,10 +873,6 @@ def _ball_dynamics(b, op, opts, qs, step, cehl, eta_over_omega, fs_hz) -> dict |
     after a defect (BALL_DECAYS); None when ``ball_mass`` is off."""
     if not opts.ball_mass:
         return None
-    if op.axial_load_n > 0:
-        raise FrbdError(
-            f"ball_mass is built for radial contacts: axial_load_n must be 0, got {op.axial_load_n} N"
-        )
     q = float(np.max(qs.ball_load_n, initial=0.0))
     f_hz = ball_radial_frequency_hz(b, max(q, 1e-3))
     w_b = 2 * math.pi * f_hz
