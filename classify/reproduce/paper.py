@@ -739,11 +739,11 @@ def speeds(s: Settings) -> Item:
         ok,
         ""
         if ok
-        else "RMS or MAX is not monotonic in speed; probably the entry/exit interference of the L 0.6 mm "
-        "dip (docs/physics.md, Known differences): the pit transit time falls from about 0.41 ms at 1397 rpm "
-        "to 0.22 ms at 2597 rpm across the 0.31 ms period of the housing resonance; neither the paper (it "
-        "quotes no RMS or MAX of Fig. 10) nor the CWRU records (all at 1730-1797 rpm) can contradict "
-        "the claim",
+        else "RMS or MAX is not monotonic in speed: the trend rises, with a ripple of about +-8 % and a "
+        "period of about 200 rpm where the BPFO harmonics sweep through a lightly damped mode of the shaft "
+        "on its contacts, which the four speeds sample (docs/physics.md, Known differences); neither the "
+        "paper (it quotes no RMS or MAX of Fig. 10) nor the CWRU records (all at 1730-1797 rpm) can "
+        "contradict the claim",
     )
 
     def fig(loc: str, num: int) -> Callable[[Path], None]:
