@@ -311,6 +311,68 @@ def test_sensor_gain_and_shaped_noise():
             Sensor(**bad)
 
 
+def test_division_by_constant_without_a_divide_is_the_division():
+    """The v1 kernel's slip polynomial divides by 6, 24 and 120 with a reciprocal and two fused
+    multiply-adds (issue 13, speed): the correctly rounded quotient over every binade where it is
+    normal, at binade edges and on the kernel's own values; below that (|slip| < 1e-76) the
+    polynomial's cos/sin factors are still the same bits."""
+    from numba import njit
+
+    from frbd_data.physics import _kernels as k
+
+    @njit
+    def mismatches(x, b, inv_b):
+        n = 0
+        for v in x:
+            n += k.div_by(v, b, inv_b) != v / b
+        return n
+
+    @njit
+    def poly(eps, fused):
+        e2 = eps * eps
+        if fused:
+            ce = 1.0 - 0.5 * e2 + k.div_by(e2 * e2, 24.0, k.INV24)
+            se = eps * (1.0 - k.div_by(e2, 6.0, k.INV6) + k.div_by(e2 * e2, 120.0, k.INV120))
+        else:
+            ce = 1.0 - 0.5 * e2 + e2 * e2 / 24.0
+            se = eps * (1.0 - e2 / 6.0 + e2 * e2 / 120.0)
+        return ce, se
+
+    rng = np.random.default_rng(3)
+    edges = np.array([1.0, 2.0 - 2.0**-52, 1.5, 4.0 / 3.0, 1.0 + 2.0**-52, 1.2, 1.875])
+    x = np.concatenate([np.ldexp(rng.random(2000) + 1.0, e) for e in range(-1014, 1000, 3)])
+    at_edges = np.outer(edges, 2.0 ** np.arange(-1000.0, 1000.0, 7.0)).ravel()
+    x = np.concatenate([x, at_edges, np.nextafter(at_edges, 0.0), np.nextafter(at_edges, np.inf)])
+    e2 = rng.normal(0.0, 0.008, 200_000) ** 2
+    x = np.concatenate([x, e2, e2 * e2, [0.0]])
+    for b, inv_b in ((6.0, k.INV6), (24.0, k.INV24), (120.0, k.INV120)):
+        assert mismatches(x, b, inv_b) == 0
+        assert mismatches(x * (1.0 + 2.0**-52), b, inv_b) == 0
+    assert np.any(x * k.INV24 != x / 24.0)  # the plain reciprocal product would not do
+    for eps in (*(s * 10.0**e for e in range(-320, -60, 3) for s in (1.0, -1.7)), 0.0, 3e-3, -0.02):
+        assert poly(eps, True) == poly(eps, False)
+
+
+def test_fused_transfer_and_decimation_is_the_separate_one():
+    """simulate() runs the transfer path into the decimator's polyphase layout and computes only the
+    kept outputs (issue 13, speed): the same bits as the transfer path, the decimation and the slice."""
+    rng = np.random.default_rng(11)
+    s2 = Sensor(resonances_hz=(2500.0, 4200.0), damping_ratios=(0.05, 0.08), weights=(0.7, 0.5))
+    designs = [(), sim._transfer_sos(Sensor(), 96_000.0), sim._transfer_sos(s2, 96_000.0)]
+    designs.append(sim._transfer_sos(s2, 48_000.0, compensate=True))
+    for n in (37, 4001, 50_000):
+        x = rng.normal(size=n) * 50.0
+        x[:3] = (-0.0, 0.0, -0.0)
+        for m in (1, 2, 6, 8, 21):
+            for sections in designs:
+                full = sim._decimate(sim._apply_transfer(x, sections), m)
+                for j0, n_keep in ((0, len(full)), (3, 10), (len(full) // 3, len(full)), (len(full) + 5, 4)):
+                    got = sim._transfer_decimate(x, sections, m, j0, n_keep)
+                    want = full[j0 : j0 + n_keep]
+                    assert got.shape == want.shape and np.array_equal(got, want)
+                    assert np.array_equal(np.signbit(got), np.signbit(want))
+
+
 def test_cached_designs_are_the_uncached_ones():
     """simulate() designs the decimation filter, the transfer path and the quasi-static solution once
     per set of parameters and decimates with its own FIR kernel (issue 13, speed); each must give

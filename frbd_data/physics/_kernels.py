@@ -17,13 +17,53 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from llvmlite import ir
 from numba import njit
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 
 OUTER, INNER, BALL = 0, 1, 2
 # unsigned indices for the ring-mode loops: numba adds negative-index wraparound code to every
 # access with a signed index the compiler cannot prove non-negative (i_outer + 2 (n - 2))
 U1 = np.uint64(1)
 U2 = np.uint64(2)
+
+
+@intrinsic
+def fma(typingctx, a, b, c):
+    """a * b + c rounded once (LLVM's llvm.fma.f64: the FMA instruction, or libm's fma without one)."""
+    if not all(isinstance(x, types.Float) for x in (a, b, c)):
+        return None
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        vals = [context.cast(builder, v, t, types.float64) for v, t in zip(args, signature.args, strict=True)]
+        fnty = ir.FunctionType(ir.DoubleType(), [ir.DoubleType()] * 3)
+        return builder.call(cgutils.get_or_insert_function(builder.module, fnty, "llvm.fma.f64"), vals)
+
+    return sig, codegen
+
+
+# reciprocals of the slip polynomial's divisors, rounded to nearest: 1/3 and 1/15 (times powers of two)
+# within 2^-54 and 2^-56 of the exact value, relatively, which makes x * INV a faithful quotient
+INV6 = 1.0 / 6.0
+INV24 = 1.0 / 24.0
+INV120 = 1.0 / 120.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def div_by(x, b, inv_b):
+    """x / b, the correctly rounded quotient bit for bit, without a division (b = 6, 24 or 120 and
+    inv_b its rounded reciprocal; a division costs a vectorised loop 8 cycles per 4 lanes, this
+    three multiply-adds). q = x inv_b is within one ulp of x / b (inv_b's relative error is below
+    2^-54), the remainder x - q b is then exact with a fused multiply-add, and q + r inv_b rounded
+    once is x / b correctly rounded (Markstein's theorem; tests/test_simulator.py checks it
+    against the division over every binade). It needs x / b normal (x > 2^-1015): below that the
+    quotient may be off by an ulp of a subnormal, which in the slip polynomial is absorbed where
+    it is added to 1 (docstring of :func:`integrate`)."""
+    q = x * inv_b
+    r = fma(-q, b, x)
+    return fma(r, inv_b, q)
 
 
 @njit(cache=True, error_model="numpy")
@@ -135,6 +175,11 @@ def integrate(
     The force evaluation is written once, inline (a call per step would cost more than the
     physics in reference counting of the array arguments).
 
+    The slip polynomial (cos and sin of the slip angle eps to fourth and fifth order) divides by
+    6, 24 and 120 through :func:`div_by`: the same bits as the division wherever the quotient is
+    normal (eps^4 > 2^-1015); below that (|eps| < 1e-76) 1 - e2/2 and 1 - e2/6 round to 1, to which
+    a quotient below 2^-1000 cannot add anything, so both factors are the same bits too.
+
     Returns the raw sensor acceleration (m/s^2, every step), and every ``rec_every`` steps the
     ball loads (N), the cage speed (rad/s) and the shaft displacement (m).
     """
@@ -227,8 +272,6 @@ def integrate(
             vpy = vys + h * (fy + fy_shaft) * inv_ms
         t = step * dt_s
         # ---- contact forces at t --------------------------------------------------------
-        for i in range(n_lin):
-            gen[i] = 0.0
         if not const_speed or step % 1024 == 0:
             theta = shaft_angle(t, omega_rad_s, ramp_s)
             psi_c = cage0_rad + cage_ratio * theta
@@ -252,15 +295,21 @@ def integrate(
                 tmp = cphi * rot_cp - sphi * rot_sp
                 sphi = sphi * rot_cp + cphi * rot_sp
                 cphi = tmp
-        # bound on the ring-mode displacement, to skip balls that cannot touch
+        # bound on the ring-mode displacement, to skip balls that cannot touch; the modes'
+        # generalised forces start from zero here (a loop that only zeroed gen compiled to a call
+        # of memset every step, 8 % of the kernel's time; gen[0] and gen[1] are set at the end)
         wbound = 0.0
         io = iu_outer
         for _n in range(U2, nu_outer + U1):
             wbound += abs(qc[io]) + abs(qc[io + U1])
+            gen[io] = 0.0
+            gen[io + U1] = 0.0
             io += U2
         ii = iu_inner
         for _n in range(U2, nu_inner + U1):
             wbound += abs(qc[ii]) + abs(qc[ii + U1])
+            gen[ii] = 0.0
+            gen[ii + U1] = 0.0
             ii += U2
         fk = t * inv_slip_dt
         k0 = int(fk)
@@ -283,8 +332,9 @@ def integrate(
             cb = cc * beta_cos[j] - sc * beta_sin[j]
             sb = sc * beta_cos[j] + cc * beta_sin[j]
             e2 = eps * eps
-            ce = 1.0 - 0.5 * e2 + e2 * e2 / 24.0
-            se = eps * (1.0 - e2 / 6.0 + e2 * e2 / 120.0)
+            # e2 * e2 / 24, e2 / 6, e2 * e2 / 120 (the same bits, see div_by)
+            ce = 1.0 - 0.5 * e2 + div_by(e2 * e2, 24.0, INV24)
+            se = eps * (1.0 - div_by(e2, 6.0, INV6) + div_by(e2 * e2, 120.0, INV120))
             cja = cb * ce - sb * se
             sja = sb * ce + cb * se
             cos_b[j] = cja
@@ -443,10 +493,17 @@ def decimate_fir(xp, nq, h, c0, n_in, n_out, down):
     ``scipy.signal.resample_poly(x, 1, down)`` (its upfirdn) sums each output, so the result is the
     same bit for bit (tests/test_simulator.py); the outputs are computed a tap at a time over blocks
     of 1024, which the compiler vectorises (unsigned indices: no negative-index wraparound)."""
-    out = np.zeros(n_out)
+    return decimate_fir_span(xp, nq, h, c0, n_in, 0, n_out, down)
+
+
+@njit(cache=True, error_model="numpy")
+def decimate_fir_span(xp, nq, h, c0, n_in, j_first, n_keep, down):
+    """Outputs j_first, ..., j_first + n_keep - 1 of :func:`decimate_fir` (each output is its own sum
+    from 0.0 in a fixed order, so a span of them has the same bits as the same span of all)."""
+    out = np.zeros(n_keep)
     n_taps = h.shape[0]
-    for b0 in range(0, n_out, 1024):
-        b1 = min(n_out, b0 + 1024)
+    for b0 in range(j_first, j_first + n_keep, 1024):
+        b1 = min(j_first + n_keep, b0 + 1024)
         for tt in range(n_taps):
             t = n_taps - 1 - tt
             c = c0 - t
@@ -458,10 +515,57 @@ def decimate_fir(xp, nq, h, c0, n_in, n_out, down):
             if j_hi <= j_lo:
                 continue
             ht = h[t]
-            ju = np.uint64(j_lo)
+            ju = np.uint64(j_lo - j_first)
             ku = np.uint64(r * nq + j_lo + o)
             for i in range(np.uint64(j_hi - j_lo)):
                 out[ju + i] = out[ju + i] + ht * xp[ku + i]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def transfer_polyphase(x, sec_b, sec_a, down):
+    """:func:`polyphase_split` of the transfer path's output, the sum over the second-order sections
+    (rows of ``sec_b``, ``sec_a``) of :func:`lfilter_biquad` (b, a, x), summed per sample from 0.0
+    in the sections' order (no sections: x itself), written straight into the polyphase layout: the
+    same bits as the separate filter, sum and split, without the full-rate intermediate arrays."""
+    n = x.shape[0]
+    nq = (n + down - 1) // down
+    out = np.zeros(down * nq)
+    n_sec = sec_b.shape[0]
+    if n_sec == 0:
+        k = 0
+        for q in range(nq):
+            idx = q
+            for _r in range(down):
+                if k < n:
+                    out[idx] = x[k]
+                k += 1
+                idx += nq
+        return out
+    for s in range(n_sec):
+        a0 = sec_a[s, 0]
+        b0 = sec_b[s, 0] / a0
+        b1 = sec_b[s, 1] / a0
+        b2 = sec_b[s, 2] / a0
+        a1 = sec_a[s, 1] / a0
+        a2 = sec_a[s, 2] / a0
+        z0 = 0.0
+        z1 = 0.0
+        k = 0
+        for q in range(nq):
+            idx = q
+            for _r in range(down):
+                if k < n:
+                    xn = x[k]
+                    yn = z0 + b0 * xn
+                    z0 = z1 + xn * b1 - yn * a1
+                    z1 = xn * b2 - yn * a2
+                    if s == 0:
+                        out[idx] = yn + 0.0  # as a sum started at 0.0: -0.0 becomes +0.0
+                    else:
+                        out[idx] += yn
+                k += 1
+                idx += nq
     return out
 
 

@@ -53,9 +53,11 @@ from frbd_data.physics._kernels import (
     INNER,
     OUTER,
     decimate_fir,
+    decimate_fir_span,
     integrate,
     lfilter_biquad,
     polyphase_split,
+    transfer_polyphase,
 )
 from frbd_data.physics._kernels_v2 import integrate_v2
 from frbd_data.physics.defects import Spall
@@ -629,6 +631,27 @@ def _decimate(sig: np.ndarray, m: int) -> np.ndarray:
     return decimate_fir(xp, xp.shape[0] // m, _decimation_taps(m), c0, n_in, n_out, m)
 
 
+def _transfer_decimate(signal: np.ndarray, sections, m: int, j_first: int, n_keep: int) -> np.ndarray:
+    """``_decimate(_apply_transfer(signal, sections), m)[j_first : j_first + n_keep]``, bit for bit:
+    for second-order sections the filter writes straight into the decimator's polyphase layout
+    (:func:`_kernels.transfer_polyphase`) and only the kept outputs are computed
+    (:func:`_kernels.decimate_fir_span`; each output is its own sum in a fixed order)."""
+    biquads = all(b.shape == a.shape == (3,) for b, a in sections)
+    if m <= 1 or not biquads or signal.dtype != np.float64:
+        return _decimate(_apply_transfer(signal, sections), m)[j_first : j_first + n_keep]
+    n_in = signal.shape[0]
+    n_out = n_in // m + bool(n_in % m)
+    j_first = min(max(j_first, 0), n_out)
+    n_keep = max(0, min(n_keep, n_out - j_first))
+    sec_b = np.array([b for b, _ in sections], dtype=np.float64).reshape(len(sections), 3)
+    sec_a = np.array([a for _, a in sections], dtype=np.float64).reshape(len(sections), 3)
+    xp = transfer_polyphase(np.ascontiguousarray(signal), sec_b, sec_a, m)
+    half_len = 10 * m  # resample_poly's filter half length and output alignment (see _decimate)
+    n_pre_pad = m - half_len % m
+    c0 = m * ((half_len + n_pre_pad) // m) - n_pre_pad
+    return decimate_fir_span(xp, xp.shape[0] // m, _decimation_taps(m), c0, n_in, j_first, n_keep, m)
+
+
 def _linear_dofs(b: Bearing, rig: Rig, opts: ModelOptions) -> dict:
     """The linear degrees of freedom: housing x and y, then the cos/sin pairs of the outer-ring
     modes, then those of the inner-ring modes (natural frequency, damping ratio, mass of each)."""
@@ -1155,11 +1178,10 @@ def simulate(
         )
     if not np.all(np.isfinite(acc)):
         raise FrbdError("the integration diverged (non-finite acceleration); reduce dt_s or check parameters")
-    sig = _apply_transfer(acc, _transfer_sos(sensor, f_int, compensate=bool(v2_info) and opts.multirate))
-    sig = _decimate(sig, m)
     i0 = int(round(opts.settle_s * fs_hz))
     n_out = int(round(duration_s * fs_hz))
-    sig = sig[i0 : i0 + n_out]
+    sections = _transfer_sos(sensor, f_int, compensate=bool(v2_info) and opts.multirate)
+    sig = _transfer_decimate(acc, sections, m, i0, n_out)  # only the kept samples
     if sensor.gain != 1.0:
         sig = sig * sensor.gain
     if sensor.noise_std_m_s2 > 0:
