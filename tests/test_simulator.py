@@ -360,7 +360,7 @@ def test_fused_transfer_and_decimation_is_the_separate_one():
     s2 = Sensor(resonances_hz=(2500.0, 4200.0), damping_ratios=(0.05, 0.08), weights=(0.7, 0.5))
     designs = [(), sim._transfer_sos(Sensor(), 96_000.0), sim._transfer_sos(s2, 96_000.0)]
     designs.append(sim._transfer_sos(s2, 48_000.0, compensate=True))
-    for n in (37, 4001, 50_000):
+    for n in (50_000, 37, 4001):  # largest first: the reused work buffer holds stale values
         x = rng.normal(size=n) * 50.0
         x[:3] = (-0.0, 0.0, -0.0)
         for m in (1, 2, 6, 8, 21):

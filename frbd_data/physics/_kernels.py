@@ -523,14 +523,18 @@ def decimate_fir_span(xp, nq, h, c0, n_in, j_first, n_keep, down):
 
 
 @njit(cache=True, error_model="numpy")
-def transfer_polyphase(x, sec_b, sec_a, down):
+def transfer_polyphase(x, sec_b, sec_a, down, out):
     """:func:`polyphase_split` of the transfer path's output, the sum over the second-order sections
     (rows of ``sec_b``, ``sec_a``) of :func:`lfilter_biquad` (b, a, x), summed per sample from 0.0
     in the sections' order (no sections: x itself), written straight into the polyphase layout: the
-    same bits as the separate filter, sum and split, without the full-rate intermediate arrays."""
+    same bits as the separate filter, sum and split, without the full-rate intermediate arrays.
+    ``out``: at least down * ceil(len(x) / down) values, overwritten (a reused buffer: a fresh one
+    costs a page fault per 4 kB); returns its first down * ceil(len(x) / down)."""
     n = x.shape[0]
     nq = (n + down - 1) // down
-    out = np.zeros(down * nq)
+    out = out[: down * nq]
+    for r in range(n - down * (nq - 1), down):
+        out[r * nq + nq - 1] = 0.0  # the zero padding of the last column
     n_sec = sec_b.shape[0]
     if n_sec == 0:
         k = 0

@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
@@ -631,6 +632,24 @@ def _decimate(sig: np.ndarray, m: int) -> np.ndarray:
     return decimate_fir(xp, xp.shape[0] // m, _decimation_taps(m), c0, n_in, n_out, m)
 
 
+_WORK = threading.local()
+#: largest work buffer (float64 values) kept between calls, per thread (32 MB)
+_WORK_KEEP = 4_000_000
+
+
+def _work_buffer(n: int) -> np.ndarray:
+    """A float64 scratch array of n values, reused between calls in this thread while it is at most
+    ``_WORK_KEEP`` long (a fresh array of the full-rate signal's size costs a page fault per 4 kB,
+    a few hundred microseconds for 2 s at 96 kHz); never returned to the caller of simulate()."""
+    buf = getattr(_WORK, "buf", None)
+    if buf is not None and buf.shape[0] >= n:
+        return buf
+    buf = np.empty(n)
+    if n <= _WORK_KEEP:
+        _WORK.buf = buf
+    return buf
+
+
 def _transfer_decimate(signal: np.ndarray, sections, m: int, j_first: int, n_keep: int) -> np.ndarray:
     """``_decimate(_apply_transfer(signal, sections), m)[j_first : j_first + n_keep]``, bit for bit:
     for second-order sections the filter writes straight into the decimator's polyphase layout
@@ -645,7 +664,7 @@ def _transfer_decimate(signal: np.ndarray, sections, m: int, j_first: int, n_kee
     n_keep = max(0, min(n_keep, n_out - j_first))
     sec_b = np.array([b for b, _ in sections], dtype=np.float64).reshape(len(sections), 3)
     sec_a = np.array([a for _, a in sections], dtype=np.float64).reshape(len(sections), 3)
-    xp = transfer_polyphase(np.ascontiguousarray(signal), sec_b, sec_a, m)
+    xp = transfer_polyphase(np.ascontiguousarray(signal), sec_b, sec_a, m, _work_buffer(m * -(-n_in // m)))
     half_len = 10 * m  # resample_poly's filter half length and output alignment (see _decimate)
     n_pre_pad = m - half_len % m
     c0 = m * ((half_len + n_pre_pad) // m) - n_pre_pad
