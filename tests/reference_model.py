@@ -27,7 +27,7 @@ def reference_integrate(
     k_total, r0_m, a0_m, axial_m, kappa_tab, film_tab, cehl_tab, eta_over_omega,
     n_outer, n_inner, i_outer, i_inner,
     def_type, def_cos, def_sin, def_half, def_depth, def_edge, def_ball, def_wincos,
-    def_arc_radius, def_rx_outer, def_rx_inner, def_gate, def_phase,
+    def_arc_radius, def_rx_outer, def_rx_inner, def_gate, def_phase, acc_out=None,
 ):  # fmt: skip
     n_lin = lin_minv.shape[0]
     nb = beta_cos.shape[0]

@@ -158,6 +158,7 @@ def integrate(
     def_rx_inner,
     def_gate,
     def_phase,
+    acc_out=None,
 ):
     """Integrate the bearing for n_steps of dt_s (kick-drift-kick, see the module docstring).
 
@@ -180,8 +181,10 @@ def integrate(
     normal (eps^4 > 2^-1015); below that (|eps| < 1e-76) 1 - e2/2 and 1 - e2/6 round to 1, to which
     a quotient below 2^-1000 cannot add anything, so both factors are the same bits too.
 
-    Returns the raw sensor acceleration (m/s^2, every step), and every ``rec_every`` steps the
-    ball loads (N), the cage speed (rad/s) and the shaft displacement (m).
+    Returns the raw sensor acceleration (m/s^2, every step; in the first n_steps values of
+    ``acc_out`` when it is given and long enough, a reused buffer: a fresh array costs a page fault
+    per 4 kB), and every ``rec_every`` steps the ball loads (N), the cage speed (rad/s) and the
+    shaft displacement (m).
     """
     n_lin = lin_phi.shape[0]
     nb = beta_cos.shape[0]
@@ -207,7 +210,10 @@ def integrate(
     cn = np.zeros(n_max + 1)
     sn = np.zeros(n_max + 1)
     n_rec = n_steps // rec_every
-    acc = np.empty(n_steps)
+    if acc_out is not None and acc_out.shape[0] >= n_steps:
+        acc = acc_out[:n_steps]
+    else:
+        acc = np.empty(n_steps)
     rec_force = np.empty((n_rec, nb))
     rec_cage = np.empty(n_rec)
     rec_shaft = np.empty((n_rec, 2))

@@ -637,16 +637,17 @@ _WORK = threading.local()
 _WORK_KEEP = 4_000_000
 
 
-def _work_buffer(n: int) -> np.ndarray:
-    """A float64 scratch array of n values, reused between calls in this thread while it is at most
-    ``_WORK_KEEP`` long (a fresh array of the full-rate signal's size costs a page fault per 4 kB,
-    a few hundred microseconds for 2 s at 96 kHz); never returned to the caller of simulate()."""
-    buf = getattr(_WORK, "buf", None)
+def _work_buffer(n: int, name: str = "poly") -> np.ndarray:
+    """A float64 scratch array of at least n values, one per ``name`` and thread, reused between
+    calls while it is at most ``_WORK_KEEP`` long (a fresh array of the full-rate signal's size
+    costs a page fault per 4 kB, a few hundred microseconds for 2 s at 96 kHz); never returned to
+    the caller of simulate()."""
+    buf = getattr(_WORK, name, None)
     if buf is not None and buf.shape[0] >= n:
         return buf
     buf = np.empty(n)
     if n <= _WORK_KEEP:
-        _WORK.buf = buf
+        setattr(_WORK, name, buf)
     return buf
 
 
@@ -657,7 +658,8 @@ def _transfer_decimate(signal: np.ndarray, sections, m: int, j_first: int, n_kee
     (:func:`_kernels.decimate_fir_span`; each output is its own sum in a fixed order)."""
     biquads = all(b.shape == a.shape == (3,) for b, a in sections)
     if m <= 1 or not biquads or signal.dtype != np.float64:
-        return _decimate(_apply_transfer(signal, sections), m)[j_first : j_first + n_keep]
+        out = _decimate(_apply_transfer(signal, sections), m)[j_first : j_first + n_keep]
+        return out.copy() if np.shares_memory(out, signal) else out  # signal may be a work buffer
     n_in = signal.shape[0]
     n_out = n_in // m + bool(n_in % m)
     j_first = min(max(j_first, 0), n_out)
@@ -1194,6 +1196,7 @@ def simulate(
             *defs,
             gate,
             phase,
+            _work_buffer(n_steps, "acc"),  # the kernel's output, consumed below
         )
     if not np.all(np.isfinite(acc)):
         raise FrbdError("the integration diverged (non-finite acceleration); reduce dt_s or check parameters")
