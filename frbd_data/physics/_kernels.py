@@ -256,26 +256,6 @@ def integrate(
     ir = 0
     rec_left = rec_every  # steps to the next record (a counter, not step % rec_every)
     for step in range(n_steps + 1):
-        if step > 0:
-            # half kick, then the exact linear drift; qc: corrected positions seen by the contacts
-            vxs += h * (fx + fx_shaft) * inv_ms
-            vys += h * (fy + fy_shaft) * inv_ms
-            xs += dt_s * vxs
-            ys += dt_s * vys
-            for i in range(n_lin):
-                v_prev[i] = v[i]
-                qi = q[i]
-                kick = h * gen[i] * lin_minv[i]
-                vi = v[i] + kick
-                qn = lin_phi[i, 0] * qi + lin_phi[i, 1] * vi
-                vn = lin_phi[i, 2] * qi + lin_phi[i, 3] * vi
-                q[i] = qn
-                v[i] = vn
-                qc[i] = lin_corr[i] * qn
-                # velocity at the end of the step, predicted with the last force (for damping)
-                vp[i] = vn + kick
-            vpx = vxs + h * (fx + fx_shaft) * inv_ms
-            vpy = vys + h * (fy + fy_shaft) * inv_ms
         t = step * dt_s
         # ---- contact forces at t --------------------------------------------------------
         if not const_speed or step % 1024 == 0:
@@ -451,17 +431,42 @@ def integrate(
         gen[0] = gh0
         gen[1] = gh1
         # ---- end of contact forces ------------------------------------------------------
+        # the half kick that ends this step and, with the same kick (the forces do not change in
+        # between), the next step's first half kick and exact linear drift, in one pass over the
+        # linear DOFs; qc: corrected positions seen by the contacts; vp: velocity at the end of
+        # the next step, predicted with the last force (for damping). Step 0 only drifts.
         if step == 0:
-            continue
-        vxs += h * (fx + fx_shaft) * inv_ms
-        vys += h * (fy + fy_shaft) * inv_ms
-        a_sens = 0.0
-        for i in range(n_lin):
-            v[i] += h * gen[i] * lin_minv[i]
-            a_sens += sens_w[i] * (v[i] - v_prev[i]) * inv_dt
-        acc[step - 1] = a_sens
-        rec_left -= 1
-        if rec_left == 0 and ir < n_rec:
+            for i in range(n_lin):
+                v_prev[i] = v[i]
+                qi = q[i]
+                kick = h * gen[i] * lin_minv[i]
+                vi = v[i] + kick
+                qn = lin_phi[i, 0] * qi + lin_phi[i, 1] * vi
+                vn = lin_phi[i, 2] * qi + lin_phi[i, 3] * vi
+                q[i] = qn
+                v[i] = vn
+                qc[i] = lin_corr[i] * qn
+                vp[i] = vn + kick
+        else:
+            vxs += h * (fx + fx_shaft) * inv_ms
+            vys += h * (fy + fy_shaft) * inv_ms
+            a_sens = 0.0
+            for i in range(n_lin):
+                kick = h * gen[i] * lin_minv[i]
+                ve = v[i] + kick
+                a_sens += sens_w[i] * (ve - v_prev[i]) * inv_dt
+                v_prev[i] = ve
+                qi = q[i]
+                vi = ve + kick
+                qn = lin_phi[i, 0] * qi + lin_phi[i, 1] * vi
+                vn = lin_phi[i, 2] * qi + lin_phi[i, 3] * vi
+                q[i] = qn
+                v[i] = vn
+                qc[i] = lin_corr[i] * qn
+                vp[i] = vn + kick
+            acc[step - 1] = a_sens
+            rec_left -= 1
+        if rec_left == 0 and ir < n_rec:  # (after the end of step `step`, before the next drift)
             rec_left = rec_every
             # cage speed: the kinematic speed plus the mean slip rate of the balls (only recorded)
             mean_rate = 0.0
@@ -473,6 +478,13 @@ def integrate(
             rec_shaft[ir, 0] = xs
             rec_shaft[ir, 1] = ys
             ir += 1
+        # the shaft's half kick and drift into the next step
+        vxs += h * (fx + fx_shaft) * inv_ms
+        vys += h * (fy + fy_shaft) * inv_ms
+        xs += dt_s * vxs
+        ys += dt_s * vys
+        vpx = vxs + h * (fx + fx_shaft) * inv_ms
+        vpy = vys + h * (fy + fy_shaft) * inv_ms
     return acc, rec_force, rec_cage, rec_shaft
 
 
