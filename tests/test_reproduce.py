@@ -171,6 +171,36 @@ def test_cwru_outer_race_harmonics(run):
         assert f"only {k} of the {n} CWRU" in c["contradicted_by"]
 
 
+def test_fig11_position_rule_by_hand():
+    """Largest at the load-zone centre and non-increasing within 5 % away from it."""
+    from classify.reproduce.paper import _falls_away_from_load_zone
+
+    assert _falls_away_from_load_zone([6.0, 3.0, 1.0])
+    assert _falls_away_from_load_zone([6.0, 6.2, 1.0]) is False  # rises, and not largest at the centre
+    assert _falls_away_from_load_zone([6.0, 3.0, 3.1])  # within 5 %
+    assert not _falls_away_from_load_zone([6.0, 3.0, 3.2])
+
+
+@pytest.mark.skipif(not HAVE_CWRU, reason=cwru_skip_reason(294, 298, 302, 278) or "CWRU records present")
+def test_cwru_outer_race_positions(run):
+    """Fig. 11: every (end, size, motor load) of FILES.csv's 12 kHz outer-race records present at 6,
+    3 and 12 o'clock is a row, the test recomputed from its RMS, and the claim contradicted exactly
+    when it fails and fewer than half of the groups pass."""
+    from classify.reproduce.paper import _falls_away_from_load_zone
+
+    out, _ = run
+    sel = cwru_select(fs_hz=12000.0, element="outer_race", fault_end=["DE", "FE"])
+    sel = sel[[(CWRU / f).is_file() for f in sel["file"]]]
+    n_pos = sel.groupby(["fault_end", "fault_size_in", "load_hp"])["or_position"].nunique()
+    df = pd.read_csv(out / "fig11_cwru_positions.csv")
+    assert len(df) == int((n_pos == 3).sum()) > 0
+    rms = df[["rms_0deg_m_s2", "rms_90deg_m_s2", "rms_180deg_m_s2"]].to_numpy(dtype=float)
+    assert list(df["falls_away"]) == [_falls_away_from_load_zone(r) for r in rms]
+    c = _claim(out, "Fig. 11: the vibration amplitude decreases")
+    k, n = int(df["falls_away"].sum()), len(df)
+    assert bool(c["contradicted_by"]) == (not c["holds"] and 2 * k < n)
+
+
 @pytest.mark.skipif(not HAVE_CWRU, reason=cwru_skip_reason(294, 298, 302, 278) or "CWRU records present")
 def test_cwru_motor_load_is_not_a_radial_load(run):
     """Fig. 12: the CWRU inner/outer records of FILES.csv against their motor load, the Fig. 12 test

@@ -775,6 +775,53 @@ def _cwru_file(root: Path | None, number: int) -> Path | None:
     return hits[0] if hits else None
 
 
+#: CWRU outer-race positions as angles from the load-zone centre: the only radial load is the
+#: rotor's weight, at 6 o'clock (the 12 kHz table's "centered"; Smith & Randall 2015), 3 o'clock
+#: orthogonal, 12 o'clock opposite
+OR_POSITION_DEG = {"6:00": 0.0, "3:00": 90.0, "12:00": 180.0}
+
+
+def _falls_away_from_load_zone(values) -> bool:
+    """The Fig. 11 test on RMS (or MAX) values ordered by angle from the load-zone centre:
+    largest at the centre and non-increasing (within 5 %) away from it."""
+    v = np.asarray(values, dtype=float)
+    return bool(np.all(np.diff(v) <= 0.05 * v[:-1]) and v[0] == v.max())
+
+
+def _cwru_position_groups(root: Path) -> pd.DataFrame:
+    """Every CWRU 12 kHz outer-race (end, size, motor load) recorded at all three positions, on
+    the sensor of the faulty bearing: the RMS at 0, 90 and 180 deg from the load-zone centre and
+    whether it passes the simulation's Fig. 11 test (:func:`_falls_away_from_load_zone`)."""
+    from classify.features.windowing import as_si
+    from frbd_data.recordings.loaders import cwru_table, load_cwru
+
+    t = cwru_table()
+    sel = t[(t.fs_hz == 12000) & (t.fault_type == "outer") & t.or_position.isin(list(OR_POSITION_DEG))]
+    rms: dict[tuple, dict[float, float]] = {}
+    for num, row in sel.iterrows():
+        p = _cwru_file(root, int(num))
+        if p is None:
+            continue
+        x = np.asarray(as_si(load_cwru(p, row.fault_end)).signal)
+        key = (row.fault_end, float(row.fault_size_in), int(row.load_hp))
+        rms.setdefault(key, {})[OR_POSITION_DEG[row.or_position]] = _rms(x)
+    rows = []
+    for (end, size, load), by_angle in sorted(rms.items()):
+        if len(by_angle) < len(OR_POSITION_DEG):
+            continue
+        v = [by_angle[a] for a in sorted(by_angle)]
+        rows.append(
+            {
+                "fault_end": end,
+                "fault_size_in": size,
+                "load_hp": load,
+                **{f"rms_{a:g}deg_m_s2": x for a, x in zip(sorted(by_angle), v, strict=True)},
+                "falls_away": _falls_away_from_load_zone(v),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
 def angles(s: Settings, cwru_root: Path | None = None) -> Item:
     """Fig. 11: the outer-race defect at several angles from the load-zone centre (0 = centre)."""
     from classify.features.windowing import as_si
@@ -799,10 +846,21 @@ def angles(s: Settings, cwru_root: Path | None = None) -> Item:
     sim = df[df.source == "frbd"]
     # non-increasing within 5 % (once the defect leaves the load zone the level is the sensor noise)
     ok = bool(
-        np.all(np.diff(sim["rms_m_s2"]) <= 0.05 * sim["rms_m_s2"].to_numpy()[:-1])
+        _falls_away_from_load_zone(sim["rms_m_s2"])
         and np.all(np.diff(sim["max_m_s2"]) <= 0.05 * sim["max_m_s2"].to_numpy()[:-1])
-        and sim["rms_m_s2"].iloc[0] == sim["rms_m_s2"].max()
     )
+    groups = _cwru_position_groups(cwru_root) if cwru_root is not None else pd.DataFrame()
+    contradicted = ""
+    if not groups.empty:
+        it.tables["fig11_cwru_positions"] = groups
+        n_ok, n = int(groups["falls_away"].sum()), len(groups)
+        if 2 * n_ok < n:
+            contradicted = (
+                f"the real records: of the {n} CWRU 12 kHz outer-race groups (end, size, motor load) "
+                "recorded at 6, 3 and 12 o'clock (0, 90 and 180 deg from the load-zone centre), "
+                f"{n_ok} pass the same test on RMS (largest at the centre, non-increasing within 5 % "
+                "away from it); each position is another seeded bearing"
+            )
     it.claim(
         "Fig. 11: the vibration amplitude decreases as the defect moves away from the load zone",
         "largest amplitude with the defect in the load zone, decreasing away from it",
@@ -819,6 +877,7 @@ def angles(s: Settings, cwru_root: Path | None = None) -> Item:
         "defect is silent"
         if ok
         else "RMS or MAX rises again away from the load zone",
+        contradicted_by=contradicted,
     )
     if real:
         rr = df[df.source != "frbd"].sort_values("angle_deg")
