@@ -515,28 +515,64 @@ def decimate_fir(xp, nq, h, c0, n_in, n_out, down):
 
 
 @njit(cache=True, error_model="numpy")
+def _tap_span(c0, t, down, nq, n_in, b0, b1):
+    """Outputs j in [j_lo, j_hi) of block [b0, b1) whose tap t reads inside x, and k with
+    x[down j + c0 - t] = xp[k + j] (polyphase layout of :func:`polyphase_split`)."""
+    c = c0 - t
+    r = c % down
+    o = (c - r) // down
+    n_r = (n_in - r + down - 1) // down
+    return max(b0, -o), min(b1, n_r - o), r * nq + o
+
+
+@njit(cache=True, error_model="numpy")
+def _add_tap(out, xp, ht, j_lo, j_hi, k, j_first):
+    """out[j - j_first] += ht xp[k + j] for j in [j_lo, j_hi) (unsigned: no wraparound code)."""
+    if j_hi <= j_lo:
+        return
+    ju = np.uint64(j_lo - j_first)
+    ku = np.uint64(k + j_lo)
+    for i in range(np.uint64(j_hi - j_lo)):
+        out[ju + i] = out[ju + i] + ht * xp[ku + i]
+
+
+@njit(cache=True, error_model="numpy")
 def decimate_fir_span(xp, nq, h, c0, n_in, j_first, n_keep, down):
     """Outputs j_first, ..., j_first + n_keep - 1 of :func:`decimate_fir` (each output is its own sum
-    from 0.0 in a fixed order, so a span of them has the same bits as the same span of all)."""
+    from 0.0 in a fixed order, so a span of them has the same bits as the same span of all). Two
+    taps per pass over a block where both read inside x, out + h[t] x + h[t - 1] x in that order
+    (half the loads and stores of out); a tap alone where only it does."""
     out = np.zeros(n_keep)
     n_taps = h.shape[0]
     for b0 in range(j_first, j_first + n_keep, 1024):
         b1 = min(j_first + n_keep, b0 + 1024)
-        for tt in range(n_taps):
-            t = n_taps - 1 - tt
-            c = c0 - t
-            r = c % down
-            o = (c - r) // down  # x[down j + c] = xp[r * nq + j + o]
-            n_r = (n_in - r + down - 1) // down
-            j_lo = max(b0, -o)
-            j_hi = min(b1, n_r - o)
-            if j_hi <= j_lo:
-                continue
-            ht = h[t]
-            ju = np.uint64(j_lo - j_first)
-            ku = np.uint64(r * nq + j_lo + o)
-            for i in range(np.uint64(j_hi - j_lo)):
-                out[ju + i] = out[ju + i] + ht * xp[ku + i]
+        tt = 0
+        while tt + 1 < n_taps:
+            t1 = n_taps - 1 - tt
+            lo1, hi1, k1 = _tap_span(c0, t1, down, nq, n_in, b0, b1)
+            lo2, hi2, k2 = _tap_span(c0, t1 - 1, down, nq, n_in, b0, b1)
+            h1 = h[t1]
+            h2 = h[t1 - 1]
+            lo = max(lo1, lo2)
+            hi = min(hi1, hi2)
+            if hi <= lo:
+                lo = hi = b1
+            # outside the common span each output gets its one tap (disjoint outputs, any order)
+            _add_tap(out, xp, h1, lo1, min(lo, hi1), k1, j_first)
+            _add_tap(out, xp, h1, max(hi, lo1), hi1, k1, j_first)
+            _add_tap(out, xp, h2, lo2, min(lo, hi2), k2, j_first)
+            _add_tap(out, xp, h2, max(hi, lo2), hi2, k2, j_first)
+            if hi > lo:
+                ju = np.uint64(lo - j_first)
+                ku1 = np.uint64(k1 + lo)
+                ku2 = np.uint64(k2 + lo)
+                for i in range(np.uint64(hi - lo)):
+                    out[ju + i] = (out[ju + i] + h1 * xp[ku1 + i]) + h2 * xp[ku2 + i]
+            tt += 2
+        if tt < n_taps:
+            t1 = n_taps - 1 - tt
+            lo1, hi1, k1 = _tap_span(c0, t1, down, nq, n_in, b0, b1)
+            _add_tap(out, xp, h[t1], lo1, hi1, k1, j_first)
     return out
 
 
