@@ -201,7 +201,6 @@ def integrate(
     sin_b = np.zeros(nb)
     u_b = np.zeros(nb)
     ball_force = np.zeros(nb)
-    a_axial = np.zeros(nb)  # (written only to keep the axial geometry behind a branch)
     n_max = max(n_outer, n_inner, 1)
     iu_outer = np.uint64(i_outer)  # first mode DOF of each ring and the highest order, unsigned
     iu_inner = np.uint64(i_inner)
@@ -397,23 +396,32 @@ def integrate(
             iu1 = iu + U1
             r = r0_m + u - drop + film_tab[iu] + (film_tab[iu1] - film_tab[iu]) * wt  # film closes the gap
             if axial_m == 0.0:
-                a = r
-                ratio = 1.0
+                # radial: a = r and the ratio r / a is 1, and x * 1.0 is x exactly, so the two
+                # multiplications by it are left out (they were on the critical path)
+                delta = r - a0_m
+                if delta <= 0.0:
+                    continue
+                sq = math.sqrt(delta)
+                kap = k_total * (kappa_tab[iu] + (kappa_tab[iu1] - kappa_tab[iu]) * wt)
+                damp = eta_over_omega * 1.5 * kap * sq + cehl_tab[iu] + (cehl_tab[iu1] - cehl_tab[iu]) * wt
+                f = kap * delta * sq + damp * du
+                if f <= 0.0:
+                    continue
+                fr = f
             else:
                 a = math.sqrt(r * r + axial_m * axial_m)
                 ratio = r / a
-                a_axial[j] = a  # a store keeps this a branch: not computed and discarded when radial
-            delta = a - a0_m
-            if delta <= 0.0:
-                continue
-            sq = math.sqrt(delta)
-            kap = k_total * (kappa_tab[iu] + (kappa_tab[iu1] - kappa_tab[iu]) * wt)
-            damp = eta_over_omega * 1.5 * kap * sq + cehl_tab[iu] + (cehl_tab[iu1] - cehl_tab[iu]) * wt
-            f = kap * delta * sq + damp * du * ratio
-            if f <= 0.0:
-                continue
+                delta = a - a0_m
+                if delta <= 0.0:
+                    continue
+                sq = math.sqrt(delta)
+                kap = k_total * (kappa_tab[iu] + (kappa_tab[iu1] - kappa_tab[iu]) * wt)
+                damp = eta_over_omega * 1.5 * kap * sq + cehl_tab[iu] + (cehl_tab[iu1] - cehl_tab[iu]) * wt
+                f = kap * delta * sq + damp * du * ratio
+                if f <= 0.0:
+                    continue
+                fr = f * ratio
             ball_force[j] = f
-            fr = f * ratio
             fx -= fr * cj
             fy -= fr * sj
             gh0 += fr * cj
