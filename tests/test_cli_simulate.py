@@ -119,3 +119,21 @@ def test_to_recording_any_outer_angle_and_combined_faults():
         assert rec.extra["simulation"]["defects"][0]["angle_deg"] == angle
     rec = simulate(defects=[Spall("outer"), Spall("inner")], duration_s=0.1).to_recording()
     assert rec.fault_type == "inner+outer" and rec.or_position == ""
+
+
+def test_simulate_physics_presets(tmp_path, capsys):
+    """--physics v1 is the default model bit for bit; v2-ball-mass runs the v2 kernel with balls
+    with mass (its metadata in the Parquet file), here under an axial preload."""
+    base = ["simulate", "--duration-s", "0.1", "--seed", "2", "--axial-load-n", "40"]
+    code, _, _ = run([*base, "--out", str(tmp_path / "a.npy")], capsys)
+    assert code == 0
+    code, _, _ = run([*base, "--physics", "v1", "--out", str(tmp_path / "b.npy")], capsys)
+    assert code == 0
+    np.testing.assert_array_equal(np.load(tmp_path / "a.npy"), np.load(tmp_path / "b.npy"))
+    c = tmp_path / "c.parquet"
+    code, out, _ = run([*base, "--physics", "v2-ball-mass", "--out", str(c), "--json"], capsys)
+    assert code == 0 and json.loads(out)["physics"] == "v2-ball-mass"
+    prov = json.loads(pq.read_table(c).schema.metadata[b"frbd"])
+    assert prov["model"]["ball_mass"] is True and prov["model"]["multirate"] is True
+    code, _, err = run([*base, "--physics", "v3"], capsys)
+    assert code == 2 and "v3" in err

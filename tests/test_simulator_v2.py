@@ -361,6 +361,6 @@ def test_physics_presets_are_the_cli_choices():
         assert model_for(name).uses_v2 == (name != "v1")
     with pytest.raises(FrbdError, match="physics must be one of v1, v2"):
         model_for("v3")
-    for cmd in (["benchmark", "--help"], ["reproduce", "paper", "--help"]):
+    for cmd in (["simulate", "--help"], ["benchmark", "--help"], ["reproduce", "paper", "--help"]):
         out = CliRunner().invoke(main, cmd).output
         assert "[" + "|".join(PHYSICS) + "]" in out

@@ -6,6 +6,7 @@ import click
 import numpy as np
 
 from frbd_data.cli import echo_json, plugin
+from frbd_data.physics.presets import PHYSICS
 
 
 @click.command("simulate")
@@ -39,6 +40,15 @@ from frbd_data.cli import echo_json, plugin
 )
 @click.option("--races", type=click.Choice(["flexible", "rigid"]), default="flexible", show_default=True)
 @click.option("--lubrication", type=click.Choice(["grease", "dry"]), default="grease", show_default=True)
+@click.option(
+    "--physics",
+    type=click.Choice(PHYSICS),
+    default="v1",
+    show_default=True,
+    help="Simulator physics: v1 the default model, v2 multirate stepping, shaft unbalance G 6.3 and "
+    "the traction-driven cage, v2-kinematic-cage v2 with the kinematic cage, v2-ball-mass v2 with "
+    "balls with mass.",
+)
 @click.option("--slip", type=float, default=0.01, show_default=True, help="Random ball slip (fraction).")
 @click.option("--noise-m-s2", type=float, default=0.5, show_default=True, help="Sensor noise std, m/s^2.")
 @click.option("--unit", type=click.Choice(["m/s2", "g"]), default="m/s2", show_default=True)
@@ -73,6 +83,7 @@ def simulate(
     angle_deg,
     races,
     lubrication,
+    physics,
     slip,
     noise_m_s2,
     unit,
@@ -87,14 +98,15 @@ def simulate(
     """Simulate a ball bearing with the FRBD model and write the sensor acceleration.
 
     Defaults are the paper's: SKF 6203-2RS at 1797 rpm and 50 N, flexible races with grease,
-    outer-race spall H 0.3, L 0.4, r 0.15 mm at the load-zone centre.
+    outer-race spall H 0.3, L 0.4, r 0.15 mm at the load-zone centre, the default model (physics
+    v1); --physics turns on the simulator v2 options.
     """
 
     from frbd_data.bearings import load_bearing
     from frbd_data.datasets.io import SUFFIXES
     from frbd_data.errors import check_output_path
     from frbd_data.physics.defects import Spall
-    from frbd_data.physics.simulator import ModelOptions, Operating, Sensor
+    from frbd_data.physics.simulator import Operating, Sensor, model_for
     from frbd_data.physics.simulator import simulate as run_simulation
 
     if out is not None:
@@ -109,7 +121,7 @@ def simulate(
         b,
         Operating(speed_rpm, load_n, axial_load_n, slip=slip),
         d,
-        ModelOptions(races, lubrication),
+        model_for(physics, races, lubrication),
         duration_s,
         fs_hz,
         seed,
@@ -129,6 +141,7 @@ def simulate(
         "load_n": load_n,
         "defect": defect,
         "variant": md["variant"],
+        "physics": physics,
         "fs_hz": fs_hz,
         "duration_s": duration_s,
         "seed": seed,
