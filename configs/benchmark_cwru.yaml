@@ -64,6 +64,11 @@ da:                                # sim_to_real_da: the models adapted to the t
   classifiers: [tree, logistic, forest, svm, hybrid, cnn_raw, cnn_envelope]
   coral_classifiers: [cnn_envelope]   # sim_to_real_da_coral: deep CORAL on the unlabelled windows + AdaBN
   coral_weight: 1.0
+  dann_classifiers: [cnn_envelope]    # sim_to_real_da_dann: DANN on the unlabelled windows + AdaBN
+  # dann_weight: chosen on the drive end only (cnn_envelope, seeds 0-4, the highest mean of 0.1, 0.3
+  # and 1.0: 62.3 ± 5.4, 62.6 ± 6.1, 57.4 ± 13.0 %; none beats the unadapted 65.9 ± 4.2), checked
+  # once on the fan end (docs/benchmark.md "DANN")
+  dann_weight: 0.3
 ablation:                          # the primary target's corpus in each variant, 40 signals per class
   set: {sweep.0.samples: 40, sweep.1.samples: 40, sweep.2.samples: 40, sweep.3.samples: 40}
   variants: [rigid_dry, rigid_grease, flexible_dry, flexible_grease]
@@ -94,3 +99,4 @@ quick:                             # --quick: what changes (must finish in < 60 
   snr_db: [10, -5]
   ablation_variants: [rigid_dry, flexible_grease]
   split_classifiers: [rules, tree, logistic, forest, svm]   # the CNNs' real splits only in the full run
+  dann_classifiers: []             # no sim_to_real_da_dann (time; a test runs it on the quick corpora)

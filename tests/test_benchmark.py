@@ -405,6 +405,60 @@ def test_evaluate_accepts_the_benchmark_model_file(quick, tmp_path):
 
 
 @needs_quick
+def test_dann_scenario_on_the_quick_corpora(quick, tmp_path):
+    """sim_to_real_da_dann (skipped by --quick itself, for its time): the config's cnn_envelope on the
+    quick run's cached corpora (drive end only), trained with DANN on the target's unlabelled
+    windows, then AdaBN: the results.json contract, the note, and a model file that says so."""
+    pytest.importorskip("torch")
+    from classify.models.classifiers import load_classifier
+
+    out, res, _ = quick
+    data = yaml.safe_load(CONFIG.read_text())
+    de = data["targets"]["cwru_de"]
+    for key in ("config", "calibration"):
+        de["sim_to_real"][key] = str(REPO / "configs" / de["sim_to_real"][key])
+    de["sim_to_real"]["uncalibrated"] = []
+    data.update(
+        root=str(CWRU),
+        cache=str(out / "sims"),  # the quick run's corpora: nothing simulates
+        classifiers={"cnn_envelope": data["classifiers"]["cnn_envelope"]},
+        targets={"cwru_de": de},
+        da={"classifiers": [], "dann_classifiers": ["cnn_envelope"], "dann_weight": 0.5},
+        ablation={"enabled": False},
+        splits={k: {"enabled": False} for k in ("fault_size", "load", "recording")},
+        noise={"enabled": False},
+    )
+    data["quick"]["dann_classifiers"] = None
+    data["quick"].pop("target_records")  # the fan end is not a target here
+    p = tmp_path / "dann.yaml"
+    p.write_text(yaml.safe_dump(data))
+    code, _, err = run(["benchmark", p, "--report", tmp_path / "r", "--quick", "--json"])
+    assert code == 0, err
+    got = json.loads((tmp_path / "r" / "results.json").read_text())
+    assert {(r["scenario"], r["classifier"]) for r in got["results"]} == {
+        ("sim_to_real", "cnn_envelope"),
+        ("sim_to_real_da_dann", "cnn_envelope"),
+    }
+    (row,) = [r for r in got["results"] if r["scenario"] == "sim_to_real_da_dann"]
+    assert row["target"] == "cwru_de" and row["seeds"] == QUICK_SEEDS
+    assert len(row["accuracy_per_seed"]) == len(QUICK_SEEDS) and row["accuracy"] == row["accuracy_mean"]
+    assert "accuracy_std" in row
+    n_windows = sum(x["n_windows"] for x in got["records"] if x["target"] == "cwru_de")
+    assert row["n_target_windows_unlabelled"] == n_windows
+    assert any("DANN" in n and "weight 0.5" in n and "without its label" in n for n in got["notes"])
+    assert "sim_to_real_da_dann" in got["split_notes"]
+    model = load_classifier(
+        tmp_path / "r" / "models" / "sim_to_real_da_dann_cwru_de_cnn_envelope.safetensors"
+    )
+    assert model.needs_target_windows and model.dann_["n_target_windows"] == n_windows
+    assert f"DANN during training (domain-adversarial, gradient reversal): weight 0.5, {n_windows}" in (
+        model.explain()
+    )
+    # the quick run itself skips the scenario (quick.dann_classifiers: [])
+    assert not [r for r in res["results"] if r["scenario"] == "sim_to_real_da_dann"]
+
+
+@needs_quick
 def test_existing_report_is_kept(quick):
     out, _, _ = quick
     before = (out / "results.json").read_bytes()
@@ -548,6 +602,12 @@ def test_bad_classifier_and_values_are_one_line(tmp_path):
     assert_one_line_error(
         ["benchmark", p, "--report", tmp_path / "r"], "da.coral_classifiers: 'forest' is not a CNN"
     )
+    p = write_config(tmp_path, da={"dann_classifiers": ["forest"]})
+    assert_one_line_error(
+        ["benchmark", p, "--report", tmp_path / "r"], "da.dann_classifiers: 'forest' is not a CNN"
+    )
+    p = write_config(tmp_path, da={"dann_classifiers": ["cnn_envelope"], "dann_weight": 0})
+    assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "dann_weight")
     assert_one_line_error(["benchmark", tmp_path / "none.yaml", "--report", tmp_path / "r"], "does not exist")
     p = write_config(tmp_path)
     assert_one_line_error(["benchmark", p, "--report", tmp_path / "r", "--classifiers", "rulez"], "rules")

@@ -109,6 +109,13 @@ SPLIT_NOTES = {
         "penultimate features on the target is pulled towards the simulated corpus'), then AdaBN on "
         "the same windows; no test label is used."
     ),
+    "sim_to_real_da_dann": (
+        "CNNs trained with DANN (domain-adversarial training, Ganin & Lempitsky 2015) on the target's "
+        "unlabelled windows (every window of the tested recordings was seen without its label during "
+        "training: a domain classifier on the network's penultimate features, reached through a gradient "
+        "reversal layer, pushes the features to hide whether a window is simulated or real), then AdaBN "
+        "on the same windows; no test label is used."
+    ),
     "sim_to_real_uncalibrated": (
         "as sim_to_real, on the same sweep simulated without the calibration fragment (the model's "
         "default transfer path and noise): what the calibration is worth."
@@ -234,6 +241,12 @@ class DAConfig(_Strict):
         "(scenario sim_to_real_da_coral)",
     )
     coral_weight: float = Field(1.0, gt=0, description="weight of the deep CORAL loss")
+    dann_classifiers: list[str] = Field(
+        default_factory=list,
+        description="CNNs also trained with DANN on the target's unlabelled windows "
+        "(scenario sim_to_real_da_dann)",
+    )
+    dann_weight: float = Field(1.0, gt=0, description="weight of the DANN domain-classifier loss")
 
 
 class QuickConfig(_Strict):
@@ -254,6 +267,9 @@ class QuickConfig(_Strict):
     ) = None
     split_classifiers: list[str] | None = Field(
         None, description="classifiers of the real splits under --quick"
+    )
+    dann_classifiers: list[str] | None = Field(
+        None, description="CNNs of sim_to_real_da_dann under --quick (null: da.dann_classifiers; [] skips it)"
     )
 
 
@@ -384,9 +400,14 @@ def load_benchmark_config(config) -> tuple[BenchmarkConfig, Path, str]:
     for n in cfg.da.classifiers:
         if n not in CLASSIFIER_NAMES or n == "rules":
             raise FrbdError(f"{source}: da.classifiers: {n!r} is not a trained classifier")
-    for n in cfg.da.coral_classifiers:
-        if n not in _TORCH_NAMES:
-            raise FrbdError(f"{source}: da.coral_classifiers: {n!r} is not a CNN ({', '.join(_TORCH_NAMES)})")
+    for where, names in (
+        ("da.coral_classifiers", cfg.da.coral_classifiers),
+        ("da.dann_classifiers", cfg.da.dann_classifiers),
+        ("quick.dann_classifiers", cfg.quick.dann_classifiers or []),
+    ):
+        for n in names:
+            if n not in _TORCH_NAMES:
+                raise FrbdError(f"{source}: {where}: {n!r} is not a CNN ({', '.join(_TORCH_NAMES)})")
     corpora = [(f"targets.{k}.sim_to_real", t.sim_to_real) for k, t in targets_of(cfg).items()]
     for where, corpus in (*corpora, ("ablation", cfg.ablation)):
         for key in ("config", "calibration"):
@@ -1139,10 +1160,11 @@ def _sim_to_real_seed(
     coral_names: Sequence[str],
     models_dir: Path,
     first_seed: int,
+    dann_names: Sequence[str] = (),
 ) -> None:
     """The sim->real results of one target and seed: every classifier trained on the seed's corpus
     at ``path``, scored on the target's recordings (and, with ``snrs``, on their noisy copies),
-    adapted (DA) and trained with deep CORAL where asked; the first seed's models are saved."""
+    adapted (DA) and trained with deep CORAL or DANN where asked; the first seed's models are saved."""
     t0 = time.perf_counter()
     win, nseed = run.cfg.window_s, run.cfg.noise.seed
     noisy = {snr: [add_white_noise(r, snr, win, nseed) for r in real] for snr in snrs}
@@ -1180,6 +1202,21 @@ def _sim_to_real_seed(
                     *ctx,
                     "sim_to_real_da_coral",
                     cor,
+                    time.perf_counter() - t1,
+                    n_target_windows_unlabelled=len(real_w),
+                )
+            if n in dann_names:  # the same path as CORAL: the target's windows without their labels
+                t1 = time.perf_counter()
+                dan = (
+                    run.make(n, seed)
+                    .set_params(dann_weight=float(run.cfg.da.dann_weight))
+                    .fit(sim_w, target=unlabelled(real_w))
+                    .adapted(unlabelled(real_w))
+                )
+                _score_sim_model(
+                    *ctx,
+                    "sim_to_real_da_dann",
+                    dan,
                     time.perf_counter() - t1,
                     n_target_windows_unlabelled=len(real_w),
                 )
@@ -1498,6 +1535,19 @@ def _execute(
             "recordings was seen, without its label, during training), then AdaBN on them; no test label "
             "is used."
         )
+    dann_pool = cfg.quick.dann_classifiers if quick and cfg.quick.dann_classifiers is not None else None
+    dann_names = [
+        n
+        for n in names
+        if cfg.da.enabled and n in cfg.da.dann_classifiers and (dann_pool is None or n in dann_pool)
+    ]
+    if dann_names:
+        run.notes.append(
+            f"sim_to_real_da_dann: {', '.join(dann_names)} trained with DANN (domain-adversarial, gradient "
+            f"reversal; weight {cfg.da.dann_weight:g}) on the target's unlabelled windows (every window of "
+            "the tested recordings was seen, without its label, during training), then AdaBN on them; no "
+            "test label is used."
+        )
     snrs = cfg.quick.snr_db if quick and cfg.quick.snr_db is not None else cfg.noise.snr_db
 
     # sim -> real, per target and seed (noise on the primary target's models)
@@ -1523,6 +1573,7 @@ def _execute(
             rules_noisy = {}
         ctx = dict(names=names, real=real, real_w=real_w, snrs=list(noisy), rules_noisy=rules_noisy)
         ctx.update(da_names=da_names, coral_names=coral_names, models_dir=models_dir, first_seed=seeds[0])
+        ctx.update(dann_names=dann_names)
         _map_seeds(run, _sim_to_real_seed, [(tname, seed, paths[seed]) for seed in seeds], ctx)
     del noisy
 
