@@ -183,9 +183,11 @@ def _outer_raceway(c, s, qc, vp, i_outer, n_outer):
     uo = qc[0] * c + qc[1] * s
     vo = vp[0] * c + vp[1] * s
     cn, sn = c, s
+    cm, sm = 1.0, 0.0  # orders n - 1 and n - 2 (Chebyshev: cos n x = 2 cos x cos (n-1) x - cos (n-2) x)
+    c2 = c + c
     io = np.uint64(i_outer)
     for _n in range(U2, np.uint64(n_outer) + U1):
-        cn, sn = cn * c - sn * s, sn * c + cn * s
+        cn, sn, cm, sm = c2 * cn - cm, c2 * sn - sm, cn, sn
         uo += qc[io] * cn + qc[io + U1] * sn
         vo += vp[io] * cn + vp[io + U1] * sn
         io += U2
@@ -316,17 +318,17 @@ def integrate_v2(
     s_i = k_in ** (2.0 / 3.0) / (k_in ** (2.0 / 3.0) + k_out ** (2.0 / 3.0)) if bm else 0.0
     fc = 0.0
     clear = np.zeros(nb, np.bool_)  # the ball was clear of the inner race at the last evaluation
-    fcm_c = np.zeros(max(n_outer, 1) + 1)  # sums of cos(n psi), sin(n psi) over those balls
-    fcm_s = np.zeros(max(n_outer, 1) + 1)
-    unl_c = 0.0
-    unl_s = 0.0
     n_max = max(n_outer, n_inner, 1)
+    dir_c = np.zeros(max(n_def, 1))
+    dir_s = np.zeros(max(n_def, 1))
     iu_outer = np.uint64(i_outer)  # first mode DOF of each ring and the highest order, unsigned
     iu_inner = np.uint64(i_inner)
     nu_outer = np.uint64(n_outer)
     nu_inner = np.uint64(n_inner)
     cn = np.zeros(n_max + 1)
     sn = np.zeros(n_max + 1)
+    # the wbound loops visit every linear DOF after the housing's two (the modes 2..n of each ring)
+    modes_cover = n_lin == 2 + 2 * max(n_outer - 1, 0) + 2 * max(n_inner - 1, 0)
     n_rec = n_steps // rec_every
     acc = np.empty(n_steps)
     rec_force = np.empty((n_rec, nb))
@@ -397,26 +399,6 @@ def integrate_v2(
     # the loop visits t = 0 (forces only), then every (sub)step; a coarse step ends when sub == nsub_cur
     while True:
         if step > 0 or sub > 0:
-            # ---- half kick (the shaft's force at t, as in the last half kick), exact linear drift
-            vxs += h * ux * inv_ms
-            vys += h * uy * inv_ms
-            xs += dtk * vxs
-            ys += dtk * vys
-            for i in range(n_lin):
-                qi = q[i]
-                vi = v[i] + h * gen[i] * lin_minv[i]
-                q[i] = phi_cur[i, 0] * qi + phi_cur[i, 1] * vi
-                v[i] = phi_cur[i, 2] * qi + phi_cur[i, 3] * vi
-                qc[i] = corr_cur[i] * q[i]
-                vp[i] = v[i] + h * gen[i] * lin_minv[i]
-            if bm:
-                for j in range(nb):
-                    if dyn[j]:
-                        vb = vzb[j] + h * fb[j] * inv_mb
-                        zb[j] += dtk * vb
-                        vzb[j] = vb
-            vpx = vxs + h * ux * inv_ms
-            vpy = vys + h * uy * inv_ms
             t_new = t + dtk
             if sub == nsub_cur:
                 t_new = (step + 1) * dt_s  # exact at coarse boundaries
@@ -463,16 +445,25 @@ def integrate_v2(
                     cc = tmp
             t = t_new
         # ---- contact forces at t ------------------------------------------------------
-        for i in range(n_lin):
-            gen[i] = 0.0
+        # bound on the ring-mode displacement; the generalised forces start from zero here (a
+        # loop that only zeroed gen compiled to a call of memset every step)
+        gen[0] = 0.0
+        gen[1] = 0.0
+        if not modes_cover:
+            for i in range(n_lin):
+                gen[i] = 0.0
         wbound = 0.0
         io = iu_outer
         for _n in range(U2, nu_outer + U1):
             wbound += abs(qc[io]) + abs(qc[io + U1])
+            gen[io] = 0.0
+            gen[io + U1] = 0.0
             io += U2
         ii = iu_inner
         for _n in range(U2, nu_inner + U1):
             wbound += abs(qc[ii]) + abs(qc[ii + U1])
+            gen[ii] = 0.0
+            gen[ii + U1] = 0.0
             ii += U2
         fk = t * inv_slip_dt
         k0 = int(fk)
@@ -500,11 +491,6 @@ def integrate_v2(
         q_sum = 0.0
         k_dyn = 0.0
         if bm:
-            unl_c = 0.0
-            unl_s = 0.0
-            for n in range(U2, nu_outer + U1):
-                fcm_c[n] = 0.0
-                fcm_s[n] = 0.0
             w_cg = w_c if cage_dyn != 0 else cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
             fc = m_ball * pitch_m * w_cg * w_cg * (t / unb_ramp_s if t < unb_ramp_s else 1.0)
         for j in range(nb):
@@ -522,6 +508,11 @@ def integrate_v2(
             sin_b[j] = sja
             u_b[j] = dxs * cja + dys * sja
             ball_force[j] = 0.0
+        # an inner-race defect's direction at t (turned with the shaft), once for all balls
+        for d in range(n_def):
+            if def_type[d] == INNER:
+                dir_c[d] = def_cos[d] * ct - def_sin[d] * st
+                dir_s[d] = def_sin[d] * ct + def_cos[d] * st
         for j in range(nb):
             cj = cos_b[j]
             sj = sin_b[j]
@@ -532,26 +523,36 @@ def integrate_v2(
                     continue
                 if not dyn[j]:
                     # clear of the inner race: the ball rides on the outer one with the centrifugal
-                    # force alone (summed over these balls, applied after the loop)
-                    unl_c += cj
-                    unl_s += sj
+                    # force alone, added straight to the generalised forces (no inner-race force)
+                    gen[0] += fc * cj
+                    gen[1] += fc * sj
                     cpn = cj  # cos(n psi), sin(n psi) by recurrence, in registers
                     spn = sj
+                    cpm = 1.0
+                    spm = 0.0
+                    c2 = cj + cj
+                    io = iu_outer
                     for n in range(U2, nu_outer + U1):
-                        cpn, spn = cpn * cj - spn * sj, spn * cj + cpn * sj
-                        fcm_c[n] += cpn
-                        fcm_s[n] += spn
+                        cpn, spn, cpm, spm = c2 * cpn - cpm, c2 * spn - spm, cpn, spn
+                        gen[io] += fc * cpn
+                        gen[io + U1] += fc * spn
+                        io += U2
                     clear[j] = True
                     continue
             du = dvx * cj + dvy * sj
             uom = 0.0
             vom = 0.0
             # cos(n psi), sin(n psi) by recurrence (in registers, kept for the force loops below)
+            # (Chebyshev's recurrence: cos n x = 2 cos x cos (n-1) x - cos (n-2) x, and sin alike:
+            # one multiply-add per term on the dependency chain)
             ck = cj
             sk = sj
+            cm = 1.0
+            sm = 0.0
+            c2 = cj + cj
             io = iu_outer
             for n in range(U2, nu_outer + U1):
-                ck, sk = ck * cj - sk * sj, sk * cj + ck * sj
+                ck, sk, cm, sm = c2 * ck - cm, c2 * sk - sm, ck, sk
                 cn[n] = ck
                 sn[n] = sk
                 wq = qc[io] * ck + qc[io + U1] * sk
@@ -562,7 +563,7 @@ def integrate_v2(
                 uom += wq  # the outer ring's own displacement at the ball (balls with mass)
                 vom += wv
             for n in range(nu_outer + U1, nu_inner + U1):
-                ck, sk = ck * cj - sk * sj, sk * cj + ck * sj
+                ck, sk, cm, sm = c2 * ck - cm, c2 * sk - sm, ck, sk
                 cn[n] = ck
                 sn[n] = sk
             ii = iu_inner
@@ -583,8 +584,8 @@ def integrate_v2(
                         drop += dd
                         drop_o += dd
                 elif typ == INNER:
-                    cd = def_cos[d] * ct - def_sin[d] * st
-                    sd = def_sin[d] * ct + def_cos[d] * st
+                    cd = dir_c[d]
+                    sd = dir_s[d]
                     if cj * cd + sj * sd > def_wincos[d]:
                         x = def_arc_radius[d] * math.asin(max(-1.0, min(1.0, sj * cd - cj * sd)))
                         drop += spall_drop(x, def_half[d], def_depth[d], def_edge[d], def_rx_inner[d])
@@ -692,10 +693,6 @@ def integrate_v2(
             fx -= fr * cj
             fy -= fr * sj
             _add_ball_forces(gen, fr, fr, cj, sj, cn, sn, i_outer, n_outer, i_inner, n_inner)
-        if bm:
-            # the balls clear of the inner race: the centrifugal force fc on the outer race at the
-            # summed angles (no inner-race force: its mode count 0)
-            _add_ball_forces(gen, fc, 0.0, unl_c, unl_s, fcm_c, fcm_s, i_outer, n_outer, i_inner, 0)
         # ---- the cage: traction of the loaded balls against the drag (implicit in omega) ----
         if cage_dyn != 0 and (step > 0 or sub > 0):
             w_kin = cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
@@ -718,23 +715,41 @@ def integrate_v2(
         if k_support != 0.0:
             ux -= k_support * (xs - x0) + c_support * vpx
             uy -= k_support * (ys - y0) + c_support * vpy
-        # ---- second half kick; end of a coarse step: record --------------------------------
-        if step > 0 or sub > 0:
+        # ---- the half kick ending this (sub)step and, with the same forces, the next one's
+        # first half kick and exact linear drift, fused in one pass over the linear DOFs; at the
+        # end of a coarse step the next step's kind is chosen first (it needs only the state at
+        # t) and its step size and transition used for the next kick and drift ----------------
+        if (step > 0 or sub > 0) and sub < nsub_cur:
+            # inside a coarse step: the same step size
+            vxs += h * ux * inv_ms
             vxs += h * ux * inv_ms
             vys += h * uy * inv_ms
+            vys += h * uy * inv_ms
+            xs += dtk * vxs
+            ys += dtk * vys
+            vpx = vxs + h * ux * inv_ms
+            vpy = vys + h * uy * inv_ms
             for i in range(n_lin):
-                v[i] += h * gen[i] * lin_minv[i]
+                qi = q[i]
+                kick = h * gen[i] * lin_minv[i]
+                vi = (v[i] + kick) + kick
+                qn = phi_cur[i, 0] * qi + phi_cur[i, 1] * vi
+                vn = phi_cur[i, 2] * qi + phi_cur[i, 3] * vi
+                q[i] = qn
+                v[i] = vn
+                qc[i] = corr_cur[i] * qn
+                vp[i] = vn + kick
             if bm:
                 for j in range(nb):
                     if dyn[j]:
-                        vzb[j] += h * fb[j] * inv_mb
-            if sub < nsub_cur:
-                sub += 1
-                continue
-            a_sens = 0.0
-            for i in range(n_lin):
-                a_sens += sens_w[i] * (v[i] - v_start[i]) * inv_dt
-            acc[step] = a_sens
+                        kb = h * fb[j] * inv_mb
+                        vb = (vzb[j] + kb) + kb
+                        zb[j] += dtk * vb
+                        vzb[j] = vb
+            sub += 1
+            continue
+        first = step == 0 and sub == 0
+        if not first:
             step += 1
             rec_left -= 1
             if rec_left == 0 and ir < n_rec:
@@ -750,10 +765,13 @@ def integrate_v2(
                 rec_shaft[ir, 1] = ys
                 ir += 1
             if step >= n_steps:
+                a_sens = 0.0
+                for i in range(n_lin):
+                    a_sens += sens_w[i] * ((v[i] + h * gen[i] * lin_minv[i]) - v_start[i]) * inv_dt
+                acc[step - 1] = a_sens
                 break
+        h_end = 0.0 if first else h  # the ending step's half step (none at t = 0)
         # ---- the next coarse step: refine it when a ball is on or near a defect ---------
-        for i in range(n_lin):
-            v_start[i] = v[i]
         refine = False
         for d in range(n_def if any_window and not bm else 0):
             typ = def_type[d]
@@ -835,18 +853,53 @@ def integrate_v2(
         nsub_cur = nsub_k[kind]
         if nsub_cur > 1:
             n_refined += 1
-        if kind != kind_prev:
-            # each step size has its own quasi-static bias x/tan(x) of the linear DOFs (corrected
-            # in what the contacts see): map the state onto the new step's one, so that the
-            # contacts see the same positions and nothing rings at the switch
+        switched = kind != kind_prev
+        if switched:
+            dtk = dt_s / nsub_cur
+            h = 0.5 * dtk
+            rc0, rc1, rc2 = rot[kind, 0], rot[kind, 1], rot[kind, 2]
+            rc3, rc4, rc5 = rot[kind, 3], rot[kind, 4], rot[kind, 5]
+        # the ending kick (not at t = 0), the sensor's mean acceleration over the coarse step, then
+        # at a switch of step size the state mapped onto the new step's quasi-static bias x/tan(x)
+        # (corrected in what the contacts see: they see the same positions, nothing rings), the
+        # next step's first half kick and exact drift
+        vxs += h_end * ux * inv_ms
+        vys += h_end * uy * inv_ms
+        vxs += h * ux * inv_ms
+        vys += h * uy * inv_ms
+        xs += dtk * vxs
+        ys += dtk * vys
+        vpx = vxs + h * ux * inv_ms
+        vpy = vys + h * uy * inv_ms
+        a_sens = 0.0
+        if switched:
             for i in range(n_lin):
                 q[i] *= corr_k[kind_prev, i] / corr_k[kind, i]
                 corr_cur[i] = corr_k[kind, i]
                 for c in range(4):
                     phi_cur[i, c] = phi_k[kind, i, c]
-            dtk = dt_s / nsub_cur
-            h = 0.5 * dtk
-            rc0, rc1, rc2 = rot[kind, 0], rot[kind, 1], rot[kind, 2]
-            rc3, rc4, rc5 = rot[kind, 3], rot[kind, 4], rot[kind, 5]
+        for i in range(n_lin):
+            ve = v[i] + h_end * gen[i] * lin_minv[i]
+            a_sens += sens_w[i] * (ve - v_start[i]) * inv_dt
+            v_start[i] = ve
+            qi = q[i]
+            kick = h * gen[i] * lin_minv[i]
+            vi = ve + kick
+            qn = phi_cur[i, 0] * qi + phi_cur[i, 1] * vi
+            vn = phi_cur[i, 2] * qi + phi_cur[i, 3] * vi
+            q[i] = qn
+            v[i] = vn
+            qc[i] = corr_cur[i] * qn
+            vp[i] = vn + kick
+        if not first:
+            acc[step - 1] = a_sens
+        if bm:
+            # (a ball that became a body at this step has fb = 0: its kicks add nothing)
+            for j in range(nb):
+                if dyn[j]:
+                    vb = vzb[j] + h_end * fb[j] * inv_mb
+                    vb += h * fb[j] * inv_mb
+                    zb[j] += dtk * vb
+                    vzb[j] = vb
         sub = 1
     return acc, rec_force, rec_cage, rec_shaft, n_refined
