@@ -73,15 +73,6 @@ _FASTMATH = {"arcp", "contract"}
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
-def _traction(s, mu_lim, s_c):
-    """Traction coefficient mu(s) and its slope d mu / d s (s: slide-to-roll ratio)."""
-    a = abs(s) / s_c
-    e = math.exp(-a)
-    mu = mu_lim * (1.0 - e)
-    return (mu if s >= 0.0 else -mu), mu_lim / s_c * e
-
-
-@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
 def _hertz_parts(delta, k, eta_w, c_film):
     """Elastic load k delta^1.5 (N), damping coefficient eta_w 1.5 k delta^0.5 + c_film (N s/m) and
     tangent stiffness (N/m) of one ball-race contact (a Kelvin-Voigt Hertz element); 0 when open."""
@@ -386,6 +377,9 @@ def integrate_v2(
         if def_refcos[d] <= 1.0:
             any_window = True
     hold_left = 0
+    a_prev = 0.0  # the traction curve's last exponent and exp(-exponent), evaluations to the next exp
+    e_prev = 1.0
+    exp_left = 0
     t = 0.0
     dtk = dt_s
     h = 0.5 * dt_s
@@ -698,7 +692,24 @@ def integrate_v2(
             w_kin = cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
             if w_kin > 0.0:
                 s_rr = 1.0 - w_c / w_kin
-                mu, dmu = _traction(s_rr, trac_mu, trac_sc)
+                # the traction curve mu(s) = trac_mu (1 - exp(-|s| / s_c)) sign(s) and its slope
+                # d mu / d s; exp(-|s| / s_c) from the last evaluation's value times exp(-da) to
+                # fifth order when the exponent moved by |da| < 1e-3 (truncation below da^5 / 120 <
+                # 1e-17, relatively), a call of exp every 64 evaluations and after a larger move
+                a_tr = abs(s_rr) / trac_sc
+                da = a_tr - a_prev
+                if exp_left > 0 and abs(da) < 1e-3:
+                    e_tr = e_prev * (1.0 - da * (1.0 - da * (0.5 - da * (1.0 / 6.0 - da * (1.0 / 24.0)))))
+                    exp_left -= 1
+                else:
+                    e_tr = math.exp(-a_tr)
+                    exp_left = 63
+                a_prev = a_tr
+                e_prev = e_tr
+                mu = trac_mu * (1.0 - e_tr)
+                if s_rr < 0.0:
+                    mu = -mu
+                dmu = trac_mu / trac_sc * e_tr
                 torque = pitch_m * q_sum * mu - drag_nm
                 dtdw = pitch_m * q_sum * dmu / w_kin  # -d torque / d omega_cage
                 w_c += dtk * torque / (cage_inertia + dtk * dtdw)
