@@ -200,8 +200,15 @@ def _ball_start(q_el, fc, s_i, k_o, uo, drop_o, vo, vi):
     return uo + drop_o + d_o, v
 
 
+def integrate_v2(*args):
+    """Integrate n_steps coarse steps of dt_s (module docstring; the arguments of
+    :func:`_integrate_v2`): the kernel compiled apart for balls with mass on and off (``ball_dyn``,
+    the fourth argument from the end), so that neither carries the other's code."""
+    return _integrate_v2(*args, (1,) if args[-4] != 0 else ())
+
+
 @njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
-def integrate_v2(
+def _integrate_v2(
     n_steps,
     dt_s,
     nsub_k,
@@ -272,6 +279,7 @@ def integrate_v2(
     m_ball,
     k_in,
     k_out,
+    bm_spec,
 ):
     """Integrate n_steps coarse steps of dt_s (module docstring). Returns the raw sensor
     acceleration (one value per coarse step), and every ``rec_every`` coarse steps the ball loads
@@ -292,7 +300,7 @@ def integrate_v2(
     a_axial = np.zeros(nb)  # (written only to keep the axial geometry behind a branch)
     # balls with mass: radial position (m, outward from the pitch circle), velocity and net force of
     # the dynamic balls; the quasi-static state of the others
-    bm = ball_dyn != 0
+    bm = len(bm_spec) > 0  # a compile-time constant: () without balls with mass, (1,) with them
     dyn = np.zeros(nb, np.bool_)
     in_win = np.zeros(nb, np.bool_)
     zb = np.zeros(nb)
