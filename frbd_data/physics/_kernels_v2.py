@@ -385,6 +385,15 @@ def _integrate_v2(
         if def_refcos[d] <= 1.0:
             any_window = True
     hold_left = 0
+    # the contact stiffness above which a ring mode could pass stab_w2, less 1e-9 of it (below it
+    # the exact test cannot trigger; -inf: always test)
+    k_stiff_safe = np.inf
+    for i in range(2, n_lin):
+        if lin_minv[i] > 0.0:
+            k_stiff_safe = min(k_stiff_safe, (stab_w2 - mode_w2[i]) / lin_minv[i])
+        else:
+            k_stiff_safe = -np.inf
+    k_stiff_safe = k_stiff_safe - 1e-9 * abs(k_stiff_safe) if k_stiff_safe > 0.0 else -np.inf
     a_prev = 0.0  # the traction curve's last exponent and exp(-exponent), evaluations to the next exp
     e_prev = 1.0
     exp_left = 0
@@ -863,8 +872,9 @@ def _integrate_v2(
         elif hold_left > 0:
             kind = 2  # the impact rings down: half the coarse step
             hold_left -= 1
-        else:
+        elif k_dyn > k_stiff_safe:
             # the contacts stiffen the ring modes: half steps while the stiffest one is too fast
+            # (only checked above a bound a little below the smallest k_dyn that can trigger it)
             for i in range(2, n_lin):
                 if mode_w2[i] + k_dyn * lin_minv[i] > stab_w2:
                     kind = 2
