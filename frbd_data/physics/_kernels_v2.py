@@ -352,6 +352,7 @@ def _integrate_v2(
     cu, su = math.cos(unb_phase), math.sin(unb_phase)
     cr, sr = math.cos(runout_phase), math.sin(runout_phase)
     const_speed = ramp_s <= 0.0
+    inv_w_kin = 1.0 / (cage_ratio * omega_rad_s) if cage_ratio * omega_rad_s > 0.0 else 0.0
     # rotations over a coarse (index 0) and a fine (index 1) step at constant speed
     rot = np.zeros((3, 6))
     for k in range(3):
@@ -708,7 +709,8 @@ def _integrate_v2(
         if cage_dyn != 0 and (step > 0 or sub > 0):
             w_kin = cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
             if w_kin > 0.0:
-                s_rr = 1.0 - w_c / w_kin
+                inv_wk = inv_w_kin if const_speed else 1.0 / w_kin
+                s_rr = 1.0 - w_c * inv_wk
                 # the traction curve mu(s) = trac_mu (1 - exp(-|s| / s_c)) sign(s) and its slope
                 # d mu / d s; exp(-|s| / s_c) from the last evaluation's value times exp(-da) to
                 # fifth order when the exponent moved by |da| < 1e-3 (truncation below da^5 / 120 <
@@ -728,7 +730,7 @@ def _integrate_v2(
                     mu = -mu
                 dmu = trac_mu / trac_sc * e_tr
                 torque = pitch_m * q_sum * mu - drag_nm
-                dtdw = pitch_m * q_sum * dmu / w_kin  # -d torque / d omega_cage
+                dtdw = pitch_m * q_sum * dmu * inv_wk  # -d torque / d omega_cage
                 w_c += dtk * torque / (cage_inertia + dtk * dtdw)
             else:
                 w_c = 0.0
