@@ -1190,33 +1190,24 @@ def _sim_to_real_seed(
                     fit_s + time.perf_counter() - t1,
                     n_target_windows_unlabelled=len(real_w),
                 )
-            if n in coral_names:
+            # trained again on the target's windows without their labels (deep CORAL, DANN), then AdaBN
+            for scenario, wanted, param, weight in (
+                ("sim_to_real_da_coral", coral_names, "coral_weight", run.cfg.da.coral_weight),
+                ("sim_to_real_da_dann", dann_names, "dann_weight", run.cfg.da.dann_weight),
+            ):
+                if n not in wanted:
+                    continue
                 t1 = time.perf_counter()
-                cor = (
+                adapted = (
                     run.make(n, seed)
-                    .set_params(coral_weight=float(run.cfg.da.coral_weight))
+                    .set_params(**{param: float(weight)})
                     .fit(sim_w, target=unlabelled(real_w))
                     .adapted(unlabelled(real_w))
                 )
                 _score_sim_model(
                     *ctx,
-                    "sim_to_real_da_coral",
-                    cor,
-                    time.perf_counter() - t1,
-                    n_target_windows_unlabelled=len(real_w),
-                )
-            if n in dann_names:  # the same path as CORAL: the target's windows without their labels
-                t1 = time.perf_counter()
-                dan = (
-                    run.make(n, seed)
-                    .set_params(dann_weight=float(run.cfg.da.dann_weight))
-                    .fit(sim_w, target=unlabelled(real_w))
-                    .adapted(unlabelled(real_w))
-                )
-                _score_sim_model(
-                    *ctx,
-                    "sim_to_real_da_dann",
-                    dan,
+                    scenario,
+                    adapted,
                     time.perf_counter() - t1,
                     n_target_windows_unlabelled=len(real_w),
                 )
