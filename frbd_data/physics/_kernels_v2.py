@@ -647,7 +647,7 @@ def _integrate_v2(
                 dro = drop_o * ratio
                 fcl = fc * ratio
                 kapf = kappa_tab[iu] + (kappa_tab[iu1] - kappa_tab[iu]) * wt
-                c_film = 2.0 * (cehl_tab[iu] + (cehl_tab[iu1] - cehl_tab[iu]) * wt)  # two in series: cehl
+                c_ehl = cehl_tab[iu] + (cehl_tab[iu1] - cehl_tab[iu]) * wt  # two films in series
                 if dyn[j]:
                     if axial_m == 0.0:
                         hf = film_tab[iu] + (film_tab[iu1] - film_tab[iu]) * wt
@@ -660,7 +660,7 @@ def _integrate_v2(
                         gap = 0.0
                     q_i, q_o, kt_i, kt_o, _ = _ball_contacts(
                         zb[j], vzb[j], h * inv_mb, ui, uo, dul + vo, vo, dri, dro,
-                        gap, k_in * kapf, k_out * kapf, eta_over_omega, c_film, fcl,
+                        gap, k_in * kapf, k_out * kapf, eta_over_omega, 2.0 * c_ehl, fcl,
                     )  # fmt: skip
                     fb[j] = q_i - q_o + fcl
                     if kt_i + kt_o > 0.0:
@@ -672,7 +672,7 @@ def _integrate_v2(
                         sq = math.sqrt(delta)
                         kap = k_total * kapf
                         f_el = kap * delta * sq
-                        f = f_el + (eta_over_omega * 1.5 * kap * sq + 0.5 * c_film) * dul
+                        f = f_el + (eta_over_omega * 1.5 * kap * sq + c_ehl) * dul
                         k_dyn += 1.5 * kap * sq
                     q_i, q_o = _quasi_static_split(f, fcl, s_i)
                     st_qel[j] = f_el
