@@ -544,7 +544,7 @@ def _integrate_v2(
                     spm = 0.0
                     c2 = cj + cj
                     io = iu_outer
-                    for n in range(U2, nu_outer + U1):
+                    for _n in range(U2, nu_outer + U1):
                         cpn, spn, cpm, spm = c2 * cpn - cpm, c2 * spn - spm, cpn, spn
                         gen[io] += fc * cpn
                         gen[io + U1] += fc * spn
