@@ -13,8 +13,7 @@ from pathlib import Path
 
 import click
 
-from frbd_data.cli import echo_json
-from frbd_data.physics.presets import PHYSICS
+from frbd_data.cli import echo_json, physics_option
 
 
 def _summary_lines(out: dict) -> list[str]:
@@ -70,13 +69,10 @@ def _summary_lines(out: dict) -> list[str]:
     help="Stop at the first real recording that cannot be loaded or diagnosed (exit 1) instead of "
     "skipping and listing it.",
 )
-@click.option(
-    "--physics",
-    type=click.Choice(PHYSICS),
+@physics_option(
     default=None,
-    help="Simulator physics of every corpus (default: the config's physics, v1 = the default "
-    "model; v2, v2-kinematic-cage, v2-ball-mass as in frbd reproduce paper); corpora of another "
-    "physics are cached apart from v1 ones.",
+    extra_help=" Default: the config's physics (v1 unless it says otherwise); corpora of another "
+    "physics than v1 are cached apart from the v1 ones.",
 )
 def benchmark(config, report_dir, quick, data_root, classifiers, overwrite, as_json, fail_fast, physics):
     """Benchmark every classifier of CONFIG: sim->real per target (with and without unsupervised

@@ -6,8 +6,7 @@ from pathlib import Path
 
 import click
 
-from frbd_data.cli import FrbdGroup
-from frbd_data.physics.presets import PHYSICS
+from frbd_data.cli import FrbdGroup, physics_option
 
 
 @click.group("reproduce", cls=FrbdGroup)
@@ -39,15 +38,7 @@ def reproduce() -> None:
     help="A frbd benchmark report folder (with results.json) for the Sec. 3.3 comparison.",
 )
 @click.option("--overwrite", is_flag=True, help="Write into a non-empty --out folder.")
-@click.option(
-    "--physics",
-    type=click.Choice(PHYSICS),
-    default="v1",
-    show_default=True,
-    help="Simulator physics: v1 the default model, v2 multirate stepping, shaft unbalance and the "
-    "traction-driven cage, v2-kinematic-cage v2 with the kinematic cage, v2-ball-mass v2 with "
-    "balls with mass.",
-)
+@physics_option()
 def paper(out_dir, quick, cwru_root, benchmark_dir, overwrite, physics):
     """Wang et al. (Machines 2025): Tables 3-4, Figs. 5-7 and 9-13, Sec. 3.3, each beside the paper.
 

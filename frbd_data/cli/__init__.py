@@ -138,6 +138,20 @@ def main() -> None:
     """
 
 
+def physics_option(default: str | None = "v1", extra_help: str = ""):
+    """The ``--physics`` option of the commands that simulate (frbd simulate, benchmark, reproduce
+    paper): a preset of :data:`frbd_data.physics.presets.PHYSICS`."""
+    from frbd_data.physics.presets import PHYSICS, PHYSICS_OPTION_HELP
+
+    return click.option(
+        "--physics",
+        type=click.Choice(PHYSICS),
+        default=default,
+        show_default=default is not None,
+        help=PHYSICS_OPTION_HELP + extra_help,
+    )
+
+
 def echo_json(obj) -> None:
     """Print ``obj`` as indented JSON (numpy scalars and arrays as plain numbers and lists)."""
     click.echo(json.dumps(obj, indent=2, sort_keys=False, default=_json_default))

@@ -5,8 +5,7 @@ from __future__ import annotations
 import click
 import numpy as np
 
-from frbd_data.cli import echo_json, plugin
-from frbd_data.physics.presets import PHYSICS
+from frbd_data.cli import echo_json, physics_option, plugin
 
 
 @click.command("simulate")
@@ -40,15 +39,7 @@ from frbd_data.physics.presets import PHYSICS
 )
 @click.option("--races", type=click.Choice(["flexible", "rigid"]), default="flexible", show_default=True)
 @click.option("--lubrication", type=click.Choice(["grease", "dry"]), default="grease", show_default=True)
-@click.option(
-    "--physics",
-    type=click.Choice(PHYSICS),
-    default="v1",
-    show_default=True,
-    help="Simulator physics: v1 the default model, v2 multirate stepping, shaft unbalance G 6.3 and "
-    "the traction-driven cage, v2-kinematic-cage v2 with the kinematic cage, v2-ball-mass v2 with "
-    "balls with mass.",
-)
+@physics_option()
 @click.option("--slip", type=float, default=0.01, show_default=True, help="Random ball slip (fraction).")
 @click.option("--noise-m-s2", type=float, default=0.5, show_default=True, help="Sensor noise std, m/s^2.")
 @click.option("--unit", type=click.Choice(["m/s2", "g"]), default="m/s2", show_default=True)

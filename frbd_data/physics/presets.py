@@ -13,3 +13,9 @@ PHYSICS_HELP = {
     "v2-ball-mass": "v2 with balls with mass (ModelOptions.ball_mass)",
 }
 PHYSICS = tuple(PHYSICS_HELP)
+#: the ``--physics`` option's help line of every command that has it
+PHYSICS_OPTION_HELP = (
+    "Simulator physics: v1 the default model, v2 multirate stepping, shaft unbalance G 6.3 and the "
+    "traction-driven cage, v2-kinematic-cage v2 with the kinematic cage, v2-ball-mass v2 with balls "
+    "with mass."
+)
