@@ -319,6 +319,28 @@ def test_ball_mass_kernel_matches_slow_reference_ode(monkeypatch, lubrication, a
     assert err(hybrid, "acceleration") < 0.08  # 5.1 % of the peak (dry): inertia at the contact loop
 
 
+def test_clear_balls_sums_turned_with_the_cage_match_sums_taken_at_every_evaluation(monkeypatch):
+    """Balls with mass: the clear balls' centrifugal forces on the outer ring come from sums over
+    the clear set taken every CLEAR_RESYNC evaluations and turned with the cage in between; against
+    sums taken at every evaluation the outputs agree to 1e-4 (measured: docs/physics.md), with a
+    defect outside the load zone, where the balls ride on the outer race."""
+    from frbd_data.physics._kernels_v2 import CLEAR_RESYNC, integrate_v2
+
+    assert CLEAR_RESYNC > 1
+    kw = dict(
+        bearing=B, operating=Operating(), defects=Spall("outer", 0.3, 0.4, 0.15, angle_deg=180),
+        model=ModelOptions.v2(ball_mass=True), duration_s=0.1, fs_hz=12_000, seed=1, outputs=True,
+        sensor=QUIET,
+    )  # fmt: skip
+    turned = simulate(**kw)
+    monkeypatch.setattr(sim, "_INTEGRATOR_V2", lambda *a: integrate_v2(*a, clear_resync=1))
+    every = simulate(**kw)
+    for name in ("acceleration", "ball_load_n"):
+        x, y = getattr(turned, name), getattr(every, name)
+        assert np.max(np.abs(x - y)) < 1e-4 * np.max(np.abs(y)), name
+    assert not np.array_equal(turned.acceleration, every.acceleration)  # the sums were turned
+
+
 def test_ball_mass_halving_the_step_changes_rms_and_line_by_under_2_percent():
     rng = np.random.default_rng(131)
     for _ in range(2):

@@ -44,7 +44,10 @@ between two Kelvin-Voigt Hertz contacts (``_ball_contacts``; their damping acts 
 and the centrifugal force m_ball r_pitch omega_cage^2; it starts where the quasi-static split
 leaves it (``_ball_start``). Elsewhere it follows its contacts: the series law of the default
 model, the centrifugal force split between the contacts (``_quasi_static_split``), a ball clear of
-the inner race riding on the outer one. ``ball_load_n`` is then the inner contact's load.
+the inner race riding on the outer one. ``ball_load_n`` is then the inner contact's load. The clear
+balls' centrifugal forces on the outer ring enter as fc times sums of e^(i n psi) over the clear set,
+taken ball by ball after every change of that set and every ``CLEAR_RESYNC`` evaluations and in
+between turned with the cage (the balls' own slip moves them by far less in that time).
 """
 
 from __future__ import annotations
@@ -70,6 +73,11 @@ from frbd_data.physics._kernels import (
 # (not reassociation, not no-NaN): the v2 output changes at the 1e-12 level of rounding, 7-11 %
 # less CPU time; the v1 kernel (_kernels.integrate) keeps strict IEEE arithmetic and its bits
 _FASTMATH = {"arcp", "contract"}
+
+#: balls with mass: the clear balls' centrifugal forces are summed ball by ball at most this many
+#: force evaluations apart (and after every change of the set of clear balls), in between turned
+#: with the cage (docs/physics.md)
+CLEAR_RESYNC = 16
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
@@ -200,11 +208,12 @@ def _ball_start(q_el, fc, s_i, k_o, uo, drop_o, vo, vi):
     return uo + drop_o + d_o, v
 
 
-def integrate_v2(*args):
+def integrate_v2(*args, clear_resync=CLEAR_RESYNC):
     """Integrate n_steps coarse steps of dt_s (module docstring; the arguments of
     :func:`_integrate_v2`): the kernel compiled apart for balls with mass on and off (``ball_dyn``,
-    the fourth argument from the end), so that neither carries the other's code."""
-    return _integrate_v2(*args, (1,) if args[-4] != 0 else ())
+    the fourth argument from the end), so that neither carries the other's code; with balls with
+    mass the clear balls' sums are taken ball by ball every ``clear_resync`` evaluations."""
+    return _integrate_v2(*args, (1,) if args[-4] != 0 else (), int(clear_resync))
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
@@ -280,6 +289,7 @@ def _integrate_v2(
     k_in,
     k_out,
     bm_spec,
+    clear_resync,
 ):
     """Integrate n_steps coarse steps of dt_s (module docstring). Returns the raw sensor
     acceleration (one value per coarse step), and every ``rec_every`` coarse steps the ball loads
@@ -303,6 +313,7 @@ def _integrate_v2(
     bm = len(bm_spec) > 0  # a compile-time constant: () without balls with mass, (1,) with them
     dyn = np.zeros(nb, np.bool_)
     in_win = np.zeros(nb, np.bool_)
+    any_dyn = False  # a ball is a body
     zb = np.zeros(nb)
     vzb = np.zeros(nb)
     fb = np.zeros(nb)
@@ -317,6 +328,16 @@ def _integrate_v2(
     s_i = k_in ** (2.0 / 3.0) / (k_in ** (2.0 / 3.0) + k_out ** (2.0 / 3.0)) if bm else 0.0
     fc = 0.0
     clear = np.zeros(nb, np.bool_)  # the ball was clear of the inner race at the last evaluation
+    # the clear balls' sums of e^(i n psi) (orders 1..n_outer) over the set in_syn, the cage's (cos,
+    # sin) they were summed at, evaluations to the next sum; the cage's (cos, sin) at the last evaluation
+    syn_c = np.zeros(max(n_outer, 1) + 1)
+    syn_s = np.zeros(max(n_outer, 1) + 1)
+    in_syn = np.zeros(nb, np.bool_)
+    syn_cc = 1.0
+    syn_sc = 0.0
+    syn_left = 0
+    cc_last = 1.0
+    sc_last = 0.0
     n_max = max(n_outer, n_inner, 1)
     dir_c = np.zeros(max(n_def, 1))
     dir_s = np.zeros(max(n_def, 1))
@@ -466,11 +487,59 @@ def _integrate_v2(
                 gen[i] = 0.0
         wbound = 0.0
         io = iu_outer
-        for _n in range(U2, nu_outer + U1):
-            wbound += abs(qc[io]) + abs(qc[io + U1])
-            gen[io] = 0.0
-            gen[io + U1] = 0.0
-            io += U2
+        if bm:
+            # the generalised forces start from the clear balls' centrifugal forces on the outer
+            # ring, fc sum_j e^(i n psi_j) over the clear set of the last evaluation (order 1 on the
+            # housing): its sums taken ball by ball (at the last evaluation's angles) after a change
+            # of that set and every CLEAR_RESYNC evaluations, in between turned with the cage,
+            # e^(i n dpsi) (the balls' own slip moves them by far less than the cage turns in that
+            # time); the set's changes at this evaluation are added after the ball loop
+            w_cg = w_c if cage_dyn != 0 else cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
+            fc = m_ball * pitch_m * w_cg * w_cg * (t / unb_ramp_s if t < unb_ramp_s else 1.0)
+            if syn_left <= 0:
+                syn_left = clear_resync
+                for n in range(syn_c.shape[0]):
+                    syn_c[n] = 0.0
+                    syn_s[n] = 0.0
+                for j in range(nb):
+                    if in_syn[j]:
+                        cj = cos_b[j]
+                        sj = sin_b[j]
+                        syn_c[1] += cj
+                        syn_s[1] += sj
+                        cpn = cj  # cos(n psi), sin(n psi) by Chebyshev's recurrence
+                        spn = sj
+                        cpm = 1.0
+                        spm = 0.0
+                        c2 = cj + cj
+                        for n in range(U2, nu_outer + U1):
+                            cpn, spn, cpm, spm = c2 * cpn - cpm, c2 * spn - spm, cpn, spn
+                            syn_c[n] += cpn
+                            syn_s[n] += spn
+                syn_cc = cc_last
+                syn_sc = sc_last
+            syn_left -= 1
+            cdp = cc * syn_cc + sc * syn_sc  # the cage's turn since the sums: cos, sin
+            sdp = sc * syn_cc - cc * syn_sc
+            gen[0] = fc * (syn_c[1] * cdp - syn_s[1] * sdp)
+            gen[1] = fc * (syn_s[1] * cdp + syn_c[1] * sdp)
+            cpn = cdp
+            spn = sdp
+            cpm = 1.0
+            spm = 0.0
+            c2 = cdp + cdp
+            for n in range(U2, nu_outer + U1):
+                wbound += abs(qc[io]) + abs(qc[io + U1])
+                cpn, spn, cpm, spm = c2 * cpn - cpm, c2 * spn - spm, cpn, spn
+                gen[io] = fc * (syn_c[n] * cpn - syn_s[n] * spn)
+                gen[io + U1] = fc * (syn_s[n] * cpn + syn_c[n] * spn)
+                io += U2
+        else:
+            for _n in range(U2, nu_outer + U1):
+                wbound += abs(qc[io]) + abs(qc[io + U1])
+                gen[io] = 0.0
+                gen[io + U1] = 0.0
+                io += U2
         ii = iu_inner
         for _n in range(U2, nu_inner + U1):
             wbound += abs(qc[ii]) + abs(qc[ii + U1])
@@ -502,9 +571,6 @@ def _integrate_v2(
         fy = 0.0
         q_sum = 0.0
         k_dyn = 0.0
-        if bm:
-            w_cg = w_c if cage_dyn != 0 else cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
-            fc = m_ball * pitch_m * w_cg * w_cg * (t / unb_ramp_s if t < unb_ramp_s else 1.0)
         for j in range(nb):
             s0 = slip[k0, j]
             s1 = slip[k0 + 1, j]
@@ -535,20 +601,7 @@ def _integrate_v2(
                     continue
                 if not dyn[j]:
                     # clear of the inner race: the ball rides on the outer one with the centrifugal
-                    # force alone, added straight to the generalised forces (no inner-race force)
-                    gen[0] += fc * cj
-                    gen[1] += fc * sj
-                    cpn = cj  # cos(n psi), sin(n psi) by recurrence, in registers
-                    spn = sj
-                    cpm = 1.0
-                    spm = 0.0
-                    c2 = cj + cj
-                    io = iu_outer
-                    for _n in range(U2, nu_outer + U1):
-                        cpn, spn, cpm, spm = c2 * cpn - cpm, c2 * spn - spm, cpn, spn
-                        gen[io] += fc * cpn
-                        gen[io + U1] += fc * spn
-                        io += U2
+                    # force alone (in the clear balls' sums that the generalised forces start from)
                     clear[j] = True
                     continue
             du = dvx * cj + dvy * sj
@@ -705,6 +758,31 @@ def _integrate_v2(
             fx -= fr * cj
             fy -= fr * sj
             _add_ball_forces(gen, fr, fr, cj, sj, cn, sn, i_outer, n_outer, i_inner, n_inner)
+        if bm:
+            # a ball that joined (left) the clear set at this evaluation: its centrifugal force added
+            # (taken off) at its angle now, and the sums taken again at the next evaluation
+            for j in range(nb):
+                if clear[j] != in_syn[j]:
+                    in_syn[j] = clear[j]
+                    syn_left = 0
+                    fj = fc if clear[j] else -fc
+                    cj = cos_b[j]
+                    sj = sin_b[j]
+                    gen[0] += fj * cj
+                    gen[1] += fj * sj
+                    cpn = cj
+                    spn = sj
+                    cpm = 1.0
+                    spm = 0.0
+                    c2 = cj + cj
+                    io = iu_outer
+                    for _n in range(U2, nu_outer + U1):
+                        cpn, spn, cpm, spm = c2 * cpn - cpm, c2 * spn - spm, cpn, spn
+                        gen[io] += fj * cpn
+                        gen[io + U1] += fj * spn
+                        io += U2
+            cc_last = cc
+            sc_last = sc
         # ---- the cage: traction of the loaded balls against the drag (implicit in omega) ----
         if cage_dyn != 0 and (step > 0 or sub > 0):
             w_kin = cage_ratio * shaft_speed(t, omega_rad_s, ramp_s)
@@ -820,9 +898,9 @@ def _integrate_v2(
                 break
         if bm and any_window:
             # each ball is a body while it is in a refinement window, else it follows its contacts
-            # (a refinement window holds a ball: the step is refined)
-            for j in range(nb):
-                in_win[j] = False
+            # (a refinement window holds a ball: the step is refined); in_win is all False between
+            # coarse steps, and the balls are visited only when one is in a window or was a body
+            any_in = any_dyn
             for d in range(n_def):
                 typ = def_type[d]
                 cd, sd = _defect_axis(
@@ -841,10 +919,14 @@ def _integrate_v2(
                     for j in range(nb):
                         if cos_b[j] * cd + sin_b[j] * sd > def_refcos[d]:
                             in_win[j] = True
+                            any_in = True
                 elif abs(cd) > def_refcos[d] and 0 <= def_ball[d] < nb:
                     in_win[def_ball[d]] = True
-            for j in range(nb):
+                    any_in = True
+            any_dyn = False
+            for j in range(nb if any_in else 0):
                 inwin = in_win[j]
+                in_win[j] = False
                 if inwin and not dyn[j] and clear[j]:
                     # a window opens 2.5 coarse steps before a defect: no drop yet, no inner load
                     uo, vo = _outer_raceway(cos_b[j], sin_b[j], qc, vp, i_outer, n_outer)
@@ -866,6 +948,7 @@ def _integrate_v2(
                 dyn[j] = inwin
                 if inwin:
                     refine = True
+                    any_dyn = True
         kind_prev = kind
         kind = 0
         if refine:
