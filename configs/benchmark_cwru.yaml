@@ -73,8 +73,11 @@ ablation:                          # the primary target's corpus in each variant
   set: {sweep.0.samples: 40, sweep.1.samples: 40, sweep.2.samples: 40, sweep.3.samples: 40}
   variants: [rigid_dry, rigid_grease, flexible_dry, flexible_grease]
   classifiers: [tree, logistic, forest, svm]
-splits:                            # real -> real on the primary target, every seed
-  fault_size: {sizes_mm: null}     # leave one size out; null: every size (0.1778, 0.3556, 0.5334, 0.7112)
+splits:                            # real -> real, every seed; on the primary target unless `targets`
+  # leave one size out; null: every size (drive end 0.1778, 0.3556, 0.5334, 0.7112; fan end the first
+  # three). On the fan end too, as the check of what is chosen on the drive end (docs/benchmark.md
+  # "The fault-size split on both targets"); its inner-race records (one size) are not tested.
+  fault_size: {sizes_mm: null, targets: [cwru_de, cwru_fe]}
   # the CNNs only on the fault-size split (the issue's neural target), to keep the 30-minute budget
   load: {train_loads_hp: [0, 1], test_loads_hp: [2, 3], classifiers: [rules, tree, logistic, forest, svm, hybrid]}
   recording: {folds: 4, classifiers: [rules, tree, logistic, forest, svm, hybrid]}   # grouped k-fold over bearing_id
@@ -99,4 +102,5 @@ quick:                             # --quick: what changes (must finish in < 60 
   snr_db: [10, -5]
   ablation_variants: [rigid_dry, flexible_grease]
   split_classifiers: [rules, tree, logistic, forest, svm]   # the CNNs' real splits only in the full run
+  split_targets: [cwru_de]         # the fan end's fault-size split only in the full run (time; a test runs it)
   dann_classifiers: []             # no sim_to_real_da_dann (time; a test runs it on the quick corpora)

@@ -459,6 +459,62 @@ def test_dann_scenario_on_the_quick_corpora(quick, tmp_path):
 
 
 @needs_quick
+def test_fan_end_fault_size_split_on_the_quick_records(quick, tmp_path):
+    """The fault-size split on both targets (skipped by --quick itself, for its time): the config's
+    splits on the quick records and the quick run's cached corpora, rules and tree only."""
+    out, quick_res, _ = quick
+    assert {r["target"] for r in quick_res["results"] if r["scenario"] == "fault_size_split"} == {"cwru_de"}
+    data = yaml.safe_load(CONFIG.read_text())
+    assert data["splits"]["fault_size"]["targets"] == ["cwru_de", "cwru_fe"]
+    for t in data["targets"].values():
+        for key in ("config", "calibration"):
+            t["sim_to_real"][key] = str(REPO / "configs" / t["sim_to_real"][key])
+        t["sim_to_real"]["uncalibrated"] = []
+    data.update(
+        root=str(CWRU),
+        cache=str(out / "sims"),  # the quick run's corpora: nothing simulates
+        classifiers={"rules": {}, "tree": {}},
+        da={"enabled": False},
+        ablation={"enabled": False},
+        noise={"enabled": False},
+    )
+    data["splits"]["load"]["enabled"] = data["splits"]["recording"]["enabled"] = False
+    data["quick"]["split_targets"] = None
+    p = tmp_path / "fe.yaml"
+    p.write_text(yaml.safe_dump(data))
+    code, _, err = run(["benchmark", p, "--report", tmp_path / "r", "--quick", "--json"])
+    assert code == 0, err
+    res = json.loads((tmp_path / "r" / "results.json").read_text())
+    rows = [r for r in res["results"] if r["scenario"] == "fault_size_split"]
+    assert {(r["target"], r["classifier"]) for r in rows} == {
+        (t, c) for t in TARGETS for c in ("rules", "tree")
+    }
+    # the drive end's folds are those of the quick run
+    assert res["splits"]["fault_size_split"] == quick_res["splits"]["fault_size_split"]
+    # the fan end's fault-size split: one fold per size of its quick records; a record whose element
+    # has no other size there (inner race) is not tested, and listed
+    fe = cwru_select(number=list(QUICK_FE_RECORDS), element=lambda e: e != "normal")
+    folds = res["splits"]["fault_size_split [cwru_fe]"]
+    assert len(folds) == fe["fault_size_in"].nunique()
+    untested = set()
+    for f, (size, here) in zip(folds, fe.groupby("fault_size_in"), strict=True):
+        others = set(fe["element"][fe["fault_size_in"] != size])
+        want = {f"cwru/{n}/FE" for n in here["number"][~here["element"].isin(others)]}
+        assert set(f["untested_recording_ids"]) == want, f["name"]
+        assert not want & set(f["test_recording_ids"]) and "cwru/normal" in f["train_bearing_ids"]
+        assert not set(f["train_bearing_ids"]) & set(f["test_bearing_ids"])
+        untested |= want
+    assert untested  # the quick records include the fan end's inner race (one size)
+    fold_of = {f["name"]: f for f in folds}
+    for r in (r for r in res["results"] if r["scenario"] == "fault_size_split" and r["target"] == "cwru_fe"):
+        assert r["n_test"] == len(fe) - len(untested)
+        for p in r["per_recording"]:
+            assert p["bearing_id"] not in fold_of[p["fold"]]["train_bearing_ids"]
+    assert any(n.startswith("fault_size_split (cwru_fe):") for n in res["notes"])
+    assert "fault_size_split [cwru_fe]" in (tmp_path / "r" / "report.md").read_text()
+
+
+@needs_quick
 def test_existing_report_is_kept(quick):
     out, _, _ = quick
     before = (out / "results.json").read_bytes()
@@ -707,3 +763,112 @@ def test_seeds_in_worker_processes_merge_as_a_serial_run():
     assert list(par.seed_rows) == [("x", "t", "b"), ("x", "t", "a")]
     assert strip(par) == strip(serial) == {key: [(3, 30), (0, 0), (1, 10)] for key in par.seed_rows}
     assert par.timings == serial.timings == {"x_s3": 3.0, "x_s0": 0.0, "x_s1": 1.0}
+
+
+# ---- per-target real splits and their own classifier parameters -------------------------------
+def _one_size_only(w: Windows, fault_type: str, size: float) -> Windows:
+    """``w`` with ``fault_type`` at ``size`` only (as inner race at 0.007 in on the CWRU fan end)."""
+    m = w.meta
+    keep = ~((m["fault_type"] == fault_type) & ~np.isclose(m["fault_size_mm"], size)).to_numpy()
+    return Windows(X=w.X[keep], meta=m[keep].reset_index(drop=True))
+
+
+def test_fault_size_split_does_not_test_a_class_without_another_size():
+    w = _one_size_only(synthetic_windows(), "inner", 0.1778)
+    m = w.meta
+    folds = real_splits(w, "fault_size_split")
+    assert [f.name for f in folds] == ["test 0.1778 mm", "test 0.3556 mm", "test 0.5334 mm"]
+    inner = np.flatnonzero(m["fault_type"] == "inner")
+    assert sorted(folds[0].untested_idx) == sorted(inner)  # nothing of another size to learn inner from
+    assert set(m["fault_type"].iloc[folds[0].test_idx]) == {"outer", "rolling_element"}
+    for f in folds:
+        assert set(m["fault_type"].iloc[f.test_idx]) <= set(m["fault_type"].iloc[f.train_idx])
+        assert not set(f.untested_idx) & (set(f.test_idx) | set(f.train_idx))
+    assert all(f.untested_idx.size == 0 for f in folds[1:])
+    # every class at every size (the drive end): every fault window tested, as before
+    assert all(f.untested_idx.size == 0 for f in real_splits(synthetic_windows(), "fault_size_split"))
+    # a size whose only class has no other size (inner at 0.5334 mm only): no fold for that size
+    w = synthetic_windows()
+    ft, size = w.meta["fault_type"], w.meta["fault_size_mm"]
+    at = np.isclose(size, 0.5334)
+    keep = ~(((ft == "inner") & ~at) | (ft.isin(["outer", "rolling_element"]) & at)).to_numpy()
+    w = Windows(X=w.X[keep], meta=w.meta[keep].reset_index(drop=True))
+    assert [f.name for f in real_splits(w, "fault_size_split")] == ["test 0.1778 mm", "test 0.3556 mm"]
+
+
+@needs_cwru()
+def test_fan_end_fault_size_split_from_the_files_table():
+    """The fan end's leave-one-size-out folds: one per size in FILES.csv; each tests that size's
+    records whose element has another size, the others are listed as not tested; no leakage."""
+    from classify.features.windowing import recording_windows
+
+    cfg, _, _ = load_benchmark_config(CONFIG)
+    t = cfg.targets["cwru_fe"]
+    recs = load_real(
+        CWRU, None, resample_hz=12_000, max_duration_s=1.0, progress=False, fault_end="FE", channel=t.channel
+    )
+    w = recording_windows(recs, 1.0)
+    folds = real_splits(w, "fault_size_split")
+    fe = cwru_select(fault_end="FE", fs_hz=12_000.0, element=lambda e: e != "normal")
+    number = w.meta["recording_id"].str.split("/").str[1].astype(int).to_numpy()
+    sizes = sorted(set(fe["fault_size_in"]))
+    assert len(folds) == len(sizes)
+    for f, s in zip(folds, sizes, strict=True):
+        here, others = fe[fe["fault_size_in"] == s], fe[fe["fault_size_in"] != s]
+        learnable = here["element"].isin(set(others["element"]))
+        assert f.name == f"test {round(s * 25.4, 4):g} mm"
+        assert sorted(set(number[f.test_idx])) == sorted(here["number"][learnable])
+        assert sorted(set(number[f.untested_idx])) == sorted(here["number"][~learnable])
+        assert sorted(set(number[f.train_idx]) - {97}) == sorted(others["number"])
+        assert 97 in set(number[f.train_idx])
+    check_no_leakage(w, folds)
+    tested = np.concatenate([f.test_idx for f in folds])
+    untested = np.concatenate([f.untested_idx for f in folds])
+    assert len(set(number[tested]) | set(number[untested])) == len(fe)  # every fault record once
+
+
+def test_split_targets_and_params_are_checked(tmp_path):
+    p = write_config(tmp_path, splits={"fault_size": {"targets": ["cwru_de", "cwru_fee"]}})
+    assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "splits.fault_size.targets")
+    p = write_config(tmp_path, splits={"fault_size": {"params": {"forest": {"n_estimator": 5}}}})
+    assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "splits.fault_size.params.forest")
+    p = write_config(tmp_path, splits={"load": {"params": {"forset": {}}}})
+    assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "did you mean 'forest'")
+    assert not (tmp_path / "r").exists()
+
+
+def test_split_params_merge_over_classifiers_and_under_quick(tmp_path):
+    from classify.evaluation.benchmark import _Runner
+
+    data = yaml.safe_load(write_config(tmp_path).read_text())
+    data["classifiers"] = {"forest": {"n_estimators": 200}, "tree": {"max_depth": 3}}
+    data["splits"] = {"fault_size": {"params": {"forest": {"n_estimators": 500, "min_samples_leaf": 5}}}}
+    data["quick"]["classifiers"] = {"forest": {"n_estimators": 30}}
+    cfg, base, src = load_benchmark_config(data)
+    full, quick = (
+        _Runner(cfg, base, src, tmp_path, quick=q, progress=False, overwrite=False) for q in (False, True)
+    )
+    assert full.params("forest") == {"n_estimators": 200}
+    assert full.params("forest", "fault_size") == {"n_estimators": 500, "min_samples_leaf": 5}
+    assert full.params("forest", "load") == {"n_estimators": 200}
+    assert full.params("tree", "fault_size") == {"max_depth": 3}
+    assert quick.params("forest", "fault_size") == {"n_estimators": 30, "min_samples_leaf": 5}
+    clf = full.make("forest", 3, "fault_size")
+    assert (clf.params["n_estimators"], clf.params["min_samples_leaf"], clf.params["random_state"]) == (
+        500,
+        5,
+        3,
+    )
+
+
+def test_quick_real_splits_train_no_cnn_ensemble():
+    """--quick must stay under a minute: its real splits train no CNN, and no classifier there is
+    an ensemble (whatever the full run's split parameters)."""
+    from classify.evaluation.benchmark import _Runner
+
+    cfg, base, src = load_benchmark_config(CONFIG)
+    run = _Runner(cfg, base, src, REPO, quick=True, progress=False, overwrite=False)
+    assert cfg.quick.split_classifiers and not {"cnn_raw", "cnn_envelope"} & set(cfg.quick.split_classifiers)
+    for split in ("fault_size", "load", "recording"):
+        for n in cfg.quick.split_classifiers:
+            assert run.params(n, split).get("n_members", 1) == 1, (split, n)

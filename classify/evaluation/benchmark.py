@@ -91,6 +91,8 @@ __all__ = [
 
 #: The real-to-real scenarios (folds from :func:`real_splits`).
 REAL_SPLITS: tuple[str, ...] = ("fault_size_split", "load_split", "recording_split")
+#: Their keys under ``splits`` in the config.
+_SPLIT_KEYS = {"fault_size_split": "fault_size", "load_split": "load", "recording_split": "recording"}
 #: Classes in the order of the tables and confusion matrices.
 CLASS_ORDER: tuple[str, ...] = ("normal", "inner", "outer", "rolling_element")
 RESULTS_FORMAT = 1
@@ -123,7 +125,8 @@ SPLIT_NOTES = {
     "fault_size_split": (
         "leave-one-fault-size-out: each fold tests every fault recording of one size and trains on the "
         "other sizes; pooled over the folds (each fault recording tested once). Fault size is part of "
-        "the physical bearing, so no bearing is on both sides."
+        "the physical bearing, so no bearing is on both sides. A recording whose class has no other size "
+        "to train on is not tested (listed in the folds)."
     ),
     "load_split": (
         "the fault bearings of each class are split into two halves (sorted by size, alternating); a "
@@ -184,22 +187,27 @@ class AblationConfig(_Strict):
     classifiers: list[str] = Field(default_factory=lambda: ["tree", "logistic", "forest", "svm"])
 
 
-class FaultSizeSplitConfig(_Strict):
+class _SplitConfig(_Strict):
     enabled: bool = True
     classifiers: list[str] | None = Field(None, description="classifiers of this split (null: all)")
+    targets: list[str] | None = Field(None, description="targets of this split (null: the primary one)")
+    params: dict[str, dict[str, Any]] = Field(
+        default_factory=dict,
+        description="classifier parameters of this split, merged over `classifiers` (and under "
+        "`quick.classifiers`)",
+    )
+
+
+class FaultSizeSplitConfig(_SplitConfig):
     sizes_mm: list[float] | None = Field(None, description="sizes to use (null: every fault size)")
 
 
-class LoadSplitConfig(_Strict):
-    enabled: bool = True
-    classifiers: list[str] | None = Field(None, description="classifiers of this split (null: all)")
+class LoadSplitConfig(_SplitConfig):
     train_loads_hp: list[float] = Field(default_factory=lambda: [0.0, 1.0])
     test_loads_hp: list[float] = Field(default_factory=lambda: [2.0, 3.0])
 
 
-class RecordingSplitConfig(_Strict):
-    enabled: bool = True
-    classifiers: list[str] | None = Field(None, description="classifiers of this split (null: all)")
+class RecordingSplitConfig(_SplitConfig):
     folds: int = Field(4, ge=2)
 
 
@@ -267,6 +275,9 @@ class QuickConfig(_Strict):
     ) = None
     split_classifiers: list[str] | None = Field(
         None, description="classifiers of the real splits under --quick"
+    )
+    split_targets: list[str] | None = Field(
+        None, description="targets of the real splits under --quick (null: the splits' own)"
     )
     dann_classifiers: list[str] | None = Field(
         None, description="CNNs of sim_to_real_da_dann under --quick (null: da.dann_classifiers; [] skips it)"
@@ -388,6 +399,14 @@ def load_benchmark_config(config) -> tuple[BenchmarkConfig, Path, str]:
             raise FrbdError(f"{source}: ablation.classifiers: {n!r} is not a model on the physics features")
     for n, params in cfg.classifiers.items():
         _check_params(source, n, {**params, **cfg.quick.classifiers.get(n, {})})
+    for k in ("fault_size", "load", "recording"):
+        split = getattr(cfg.splits, k)
+        for n, params in split.params.items():
+            if n not in CLASSIFIER_NAMES:
+                unknown = UnknownNameError("classifier", n, CLASSIFIER_NAMES)
+                raise FrbdError(f"{source}: splits.{k}.params: {unknown}")
+            merged = {**cfg.classifiers.get(n, {}), **params, **cfg.quick.classifiers.get(n, {})}
+            _check_params(source, n, merged, where=f"splits.{k}.params")
     if cfg.targets is None and cfg.sim_to_real is None:
         raise FrbdError(f"{source}: sim_to_real: missing (required without targets)")
     if cfg.targets is not None and not cfg.targets:
@@ -395,6 +414,15 @@ def load_benchmark_config(config) -> tuple[BenchmarkConfig, Path, str]:
     for t in cfg.quick.target_records:
         if t not in targets_of(cfg):
             raise FrbdError(f"{source}: quick.target_records: unknown target {t!r}")
+    for k in ("fault_size", "load", "recording"):
+        for t in getattr(cfg.splits, k).targets or []:
+            if t not in targets_of(cfg):
+                unknown = UnknownNameError("target", t, list(targets_of(cfg)))
+                raise FrbdError(f"{source}: splits.{k}.targets: {unknown}")
+    for t in cfg.quick.split_targets or []:
+        if t not in targets_of(cfg):
+            unknown = UnknownNameError("target", t, list(targets_of(cfg)))
+            raise FrbdError(f"{source}: quick.split_targets: {unknown}")
     if cfg.normal_part is not None and not (0.0 <= cfg.normal_part[0] < cfg.normal_part[1] <= 1.0):
         raise FrbdError(f"{source}: normal_part: (start, end) fractions with 0 <= start < end <= 1")
     for n in cfg.da.classifiers:
@@ -425,7 +453,7 @@ def targets_of(cfg: BenchmarkConfig) -> dict[str, TargetConfig]:
     return {"cwru_de": TargetConfig(fault_end="DE", records=cfg.records, sim_to_real=cfg.sim_to_real)}
 
 
-def _check_params(source: str, name: str, params: dict) -> None:
+def _check_params(source: str, name: str, params: dict, where: str = "classifiers") -> None:
     from classify.models.classifiers import make_model
 
     if name in _TORCH_NAMES and not _torch_available():
@@ -433,7 +461,7 @@ def _check_params(source: str, name: str, params: dict) -> None:
     try:
         make_model(name, **params)
     except (FrbdError, UnknownNameError) as exc:
-        raise FrbdError(f"{source}: classifiers.{name}: {exc}") from None
+        raise FrbdError(f"{source}: {where}.{name}: {exc}") from None
 
 
 def _torch_available() -> bool:
@@ -548,6 +576,9 @@ class Fold:
     train_idx: np.ndarray
     test_idx: np.ndarray
     name: str
+    #: windows of this fold's test side that are not tested: their class is not on the training
+    #: side (a model cannot name a class it never saw; fault_size_split only)
+    untested_idx: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=int))
 
     def __iter__(self) -> Iterator[np.ndarray]:
         return iter((self.train_idx, self.test_idx))
@@ -584,7 +615,10 @@ def real_splits(
         With metadata ``fault_type``, ``bearing_id``, ``recording_id``, ``fault_size_mm``, ``load``.
     scenario : 'fault_size_split', 'load_split' or 'recording_split'
         ``fault_size_split``: one fold per fault size (test: the fault windows of that size;
-        train: the other sizes). ``load_split``: the fault bearings of each class sorted by (size,
+        train: the other sizes); test windows of a class that no other size has (on the fan end,
+        inner race at 0.007 in only) are not tested (``Fold.untested_idx``): no model can name a
+        class it was not trained on; a size with nothing left to test gives no fold.
+        ``load_split``: the fault bearings of each class sorted by (size,
         id) and assigned alternately to two halves; 4 folds train on ``train_loads_hp`` of one half
         and test on ``test_loads_hp`` of the other, and the same with the loads swapped.
         ``recording_split``: stratified grouped k-fold over ``bearing_id`` (``n_folds``, at most
@@ -608,14 +642,17 @@ def real_splits(
         use = fault & _close_to(size, sizes)
         for s in sizes:
             te = use & _close_to(size, [s])
-            if not te.any():
-                continue
             tr = use & ~te
+            # a class with no training window of another size cannot be predicted: not tested
+            seen = np.isin(ft, sorted(set(ft[tr]) | {"normal"}))
+            if not (te & seen).any():
+                continue
             folds.append(
                 Fold(
                     np.sort(np.concatenate([normal, np.flatnonzero(tr)])),
-                    np.flatnonzero(te),
+                    np.flatnonzero(te & seen),
                     f"test {s:g} mm",
+                    np.flatnonzero(te & ~seen),
                 )
             )
     elif scenario == "load_split":
@@ -985,18 +1022,24 @@ class _Runner:
         p = Path(value)
         return p if p.is_absolute() else (self.base / p)
 
-    def params(self, name: str) -> dict:
+    def params(self, name: str, split: str | None = None) -> dict:
+        """The parameters of classifier ``name``: ``classifiers``, then (in the real-to-real
+        ``split``, e.g. ``fault_size``) that split's ``params``, then ``quick.classifiers`` under
+        --quick."""
         p = dict(self.cfg.classifiers.get(name, {}))
+        if split is not None:
+            p.update(getattr(self.cfg.splits, split).params.get(name, {}))
         if self.quick:
             p.update(self.cfg.quick.classifiers.get(name, {}))
         return p
 
-    def make(self, name: str, seed: int | None = None):
-        """A new classifier ``name`` with the config's parameters and, given ``seed``, that
-        training seed (``random_state`` of the feature models, ``seed`` of the CNNs)."""
+    def make(self, name: str, seed: int | None = None, split: str | None = None):
+        """A new classifier ``name`` with the config's parameters (those of the real-to-real
+        ``split`` when given) and, given ``seed``, that training seed (``random_state`` of the
+        feature models, ``seed`` of the CNNs)."""
         from classify.models.classifiers import make_model
 
-        p = self.params(name)
+        p = self.params(name, split)
         if seed is not None and name != "rules":
             p["seed" if name in _TORCH_NAMES else "random_state"] = int(seed)
         return make_model(name, **p)
@@ -1236,10 +1279,12 @@ def _split_seed(
     real_w: Windows,
     by_id: Mapping[str, Recording],
     snames: Sequence[str],
-    primary: str,
+    target: str,
 ) -> None:
-    """The results of one real->real split and seed: every classifier fitted on each fold's
-    training windows and scored on its test recordings, pooled over the folds."""
+    """The results of one real->real split and seed on one target: every classifier (with the
+    split's parameters) fitted on each fold's training windows and scored on its test recordings,
+    pooled over the folds."""
+    split = _SPLIT_KEYS[scen]
     rid = real_w.meta["recording_id"].astype(str).to_numpy()
     evs: dict[str, list[Evaluation]] = {n: [] for n in snames}
     fit_s = {n: 0.0 for n in snames}
@@ -1255,7 +1300,7 @@ def _split_seed(
                     evs[n].append(run.evaluate("rules", test_recs))
                 else:
                     t1 = time.perf_counter()
-                    clf = run.make(n, seed).fit(train)
+                    clf = run.make(n, seed, split).fit(train)
                     fit_s[n] += time.perf_counter() - t1
                     evs[n].append(run.evaluate(clf, test_recs))
                 bar.update()
@@ -1265,7 +1310,7 @@ def _split_seed(
             scen,
             n,
             ev,
-            target=primary,
+            target=target,
             seed=seed,
             fold_of=fold_of,
             n_folds=len(folds),
@@ -1568,15 +1613,16 @@ def _execute(
         _map_seeds(run, _sim_to_real_seed, [(tname, seed, paths[seed]) for seed in seeds], ctx)
     del noisy
 
-    real, real_w = real_by[primary], real_w_by[primary]
-    s2r = targets[primary].sim_to_real
-    if cfg.normal_part is not None:
-        # the real-to-real splits never test the normal record (it is on the training side of every
-        # fold), so they train on the whole of it
-        t = targets[primary]
+    def with_whole_normal(tname: str) -> tuple[list[Recording], Windows]:
+        """The target's recordings with the whole normal record: the real-to-real splits never test
+        it (it is on the training side of every fold), so they train on the whole of it."""
+        recs = real_by[tname]
+        if cfg.normal_part is None:
+            return recs, real_w_by[tname]
+        t = targets[tname]
         whole = load_real(
             root,
-            [int(r.extra["file_number"]) for r in real if r.fault_type == "normal"],
+            [int(r.extra["file_number"]) for r in recs if r.fault_type == "normal"],
             resample_hz=cfg.resample_hz,
             max_duration_s=max_s,
             progress=False,
@@ -1586,8 +1632,11 @@ def _execute(
             fault_end=t.fault_end,
             channel=t.channel,
         )
-        real = [r for r in real if r.fault_type != "normal"] + whole
-        real_w = recording_windows(real, cfg.window_s)
+        recs = [r for r in recs if r.fault_type != "normal"] + whole
+        return recs, recording_windows(recs, cfg.window_s)
+
+    s2r = targets[primary].sim_to_real
+    real, real_w = with_whole_normal(primary)
     # the same corpus without the calibration: what the calibration is worth (primary target)
     unc = [n for n in s2r.uncalibrated if n in names and n != "rules"] if s2r.calibration else []
     for seed in seeds if unc else []:
@@ -1648,23 +1697,37 @@ def _execute(
             },
         ),
     }
-    by_id = {r.recording_id: r for r in real}
-    rid = real_w.meta["recording_id"].astype(str).to_numpy()
+    split_sets = {primary: (real, real_w)}
     for scen, (enabled, kw) in split_cfg.items():
         if not enabled:
             continue
-        t0 = time.perf_counter()
-        folds = real_splits(real_w, scen, **kw)
-        run.folds[scen] = [_fold_info(real_w, f) for f in folds]
-        only = cfg.quick.split_classifiers if quick and cfg.quick.split_classifiers else split_names[scen]
-        snames = [n for n in names if only is None or n in only]
-        if "rules" in snames:  # decided once, here, for every seed and fold
-            run.evaluate(
-                "rules", [by_id[i] for i in dict.fromkeys(rid[np.concatenate([f.test_idx for f in folds])])]
-            )
-        ctx = dict(folds=folds, real_w=real_w, by_id=by_id, snames=snames, primary=primary)
-        _map_seeds(run, _split_seed, [(scen, seed) for seed in seeds], ctx)
-        run.timings[scen] = time.perf_counter() - t0
+        split_targets = getattr(cfg.splits, _SPLIT_KEYS[scen]).targets or [primary]
+        if quick and cfg.quick.split_targets is not None:
+            split_targets = [t for t in split_targets if t in cfg.quick.split_targets]
+        for tname in split_targets:
+            if tname not in split_sets:
+                split_sets[tname] = with_whole_normal(tname)
+            recs, w = split_sets[tname]
+            label = scen if tname == primary else f"{scen} [{tname}]"  # results.json splits, timings_s
+            t0 = time.perf_counter()
+            folds = real_splits(w, scen, **kw)
+            run.folds[label] = [_fold_info(w, f) for f in folds]
+            untested = [(f["name"], i) for f in run.folds[label] for i in f["untested_recording_ids"]]
+            if untested:
+                run.notes.append(
+                    f"{scen} ({tname}): {len(untested)} recording(s) not tested, their class has no other "
+                    "fault size to train on: " + ", ".join(f"{i} ({name})" for name, i in untested)
+                )
+            by_id = {r.recording_id: r for r in recs}
+            rid = w.meta["recording_id"].astype(str).to_numpy()
+            only = cfg.quick.split_classifiers if quick and cfg.quick.split_classifiers else split_names[scen]
+            snames = [n for n in names if only is None or n in only]
+            if "rules" in snames:  # decided once, here, for every seed and fold
+                tested = dict.fromkeys(rid[np.concatenate([f.test_idx for f in folds])])
+                run.evaluate("rules", [by_id[i] for i in tested])
+            ctx = dict(folds=folds, real_w=w, by_id=by_id, snames=snames, target=tname)
+            _map_seeds(run, _split_seed, [(scen, seed) for seed in seeds], ctx)
+            run.timings[label] = time.perf_counter() - t0
 
     # ablation of the model variant (primary target)
     if cfg.ablation.enabled:
@@ -1723,6 +1786,11 @@ def _execute(
         "window_s": cfg.window_s,
         "resample_hz": cfg.resample_hz,
         "classifiers": {n: run.params(n) for n in names},
+        "split_classifiers": {  # the real-to-real splits' own parameters (splits.<split>.params)
+            scen: {n: run.params(n, key) for n in names if n in getattr(cfg.splits, key).params}
+            for scen, key in _SPLIT_KEYS.items()
+            if getattr(cfg.splits, key).params
+        },
         "seeds": seeds,
         "physics": cfg.physics,
         "targets": {
@@ -1820,6 +1888,7 @@ def _fold_info(windows: Windows, fold: Fold) -> dict:
         "test_recording_ids": ids(fold.test_idx, "recording_id"),
         "n_train_windows": int(len(fold.train_idx)),
         "n_test_windows": int(len(fold.test_idx)),
+        "untested_recording_ids": ids(fold.untested_idx, "recording_id"),
     }
 
 
@@ -2059,18 +2128,25 @@ def report_markdown(out: Mapping) -> str:
         s = rows[0]["scenario"]
         classes = [c for c in CLASS_ORDER if any(r["per_class"].get(c, {}).get("support") for r in rows)]
         lines += ["", f"## {s} ({rows[0].get('target', '')})", "", _scenario_note(s), ""]
-        if s in out["splits"]:
+        fkey = label if label in out["splits"] else s  # a target other than the primary: its label
+        if fkey in out["splits"]:
             lines.append(
                 "Folds (test bearings; the training side has every other bearing of the split "
                 "and the normal recording):"
             )
             lines.append("")
-            for fd in out["splits"][s]:
+            for fd in out["splits"][fkey]:
                 tested = ", ".join(b.removeprefix("cwru/") for b in fd["test_bearing_ids"])
                 lines.append(
                     f"- {fd['name']}: test {tested} "
                     f"({len(fd['test_recording_ids'])} recordings, {fd['n_test_windows']} windows); train "
                     f"{len(fd['train_bearing_ids'])} bearings, {len(fd['train_recording_ids'])} recordings"
+                    + (
+                        "; not tested (class not on the training side): "
+                        + ", ".join(fd["untested_recording_ids"])
+                        if fd.get("untested_recording_ids")
+                        else ""
+                    )
                 )
             lines.append("")
         head = (
