@@ -847,7 +847,7 @@ def _integrate_v2(
                 v[i] = vn
                 qc[i] = corr_cur[i] * qn
                 vp[i] = vn + kick
-            if bm:
+            if bm and any_dyn:
                 for j in range(nb):
                     if dyn[j]:
                         kb = h * fb[j] * inv_mb
@@ -1007,7 +1007,7 @@ def _integrate_v2(
             vp[i] = vn + kick
         if not first:
             acc[step - 1] = a_sens
-        if bm:
+        if bm and any_dyn:
             # (a ball that became a body at this step has fb = 0: its kicks add nothing)
             for j in range(nb):
                 if dyn[j]:
