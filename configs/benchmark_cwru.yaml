@@ -77,7 +77,11 @@ splits:                            # real -> real, every seed; on the primary ta
   # leave one size out; null: every size (drive end 0.1778, 0.3556, 0.5334, 0.7112; fan end the first
   # three). On the fan end too, as the check of what is chosen on the drive end (docs/benchmark.md
   # "The fault-size split on both targets"); its inner-race records (one size) are not tested.
-  fault_size: {sizes_mm: null, targets: [cwru_de, cwru_fe]}
+  # cnn_envelope here: the ensemble of five with mixup 0.2 ("Training stabilisers"), chosen on the drive
+  # end's fault-size split (80.0 ± 4.2 against 68.3 ± 10.1 %), adopted because the fan end's check did
+  # not get worse (76.2 ± 0.0 against 71.4 ± 6.7 %); sim->real keeps the single network
+  fault_size: {sizes_mm: null, targets: [cwru_de, cwru_fe],
+               params: {cnn_envelope: {mixup: 0.2, n_members: 5}}}
   # the CNNs only on the fault-size split (the issue's neural target), to keep the 30-minute budget
   load: {train_loads_hp: [0, 1], test_loads_hp: [2, 3], classifiers: [rules, tree, logistic, forest, svm, hybrid]}
   recording: {folds: 4, classifiers: [rules, tree, logistic, forest, svm, hybrid]}   # grouped k-fold over bearing_id
@@ -97,7 +101,7 @@ quick:                             # --quick: what changes (must finish in < 60 
     forest: {n_estimators: 30}
     hybrid: {n_estimators: 30}
     cnn_raw: {max_epochs: 1}
-    cnn_envelope: {max_epochs: 1}
+    cnn_envelope: {max_epochs: 1, n_members: 1}   # never the fault-size split's ensemble under --quick
   recording_folds: 3
   snr_db: [10, -5]
   ablation_variants: [rigid_dry, flexible_grease]

@@ -870,5 +870,9 @@ def test_quick_real_splits_train_no_cnn_ensemble():
     run = _Runner(cfg, base, src, REPO, quick=True, progress=False, overwrite=False)
     assert cfg.quick.split_classifiers and not {"cnn_raw", "cnn_envelope"} & set(cfg.quick.split_classifiers)
     for split in ("fault_size", "load", "recording"):
-        for n in cfg.quick.split_classifiers:
+        for n in [*cfg.quick.split_classifiers, "cnn_raw", "cnn_envelope"]:
             assert run.params(n, split).get("n_members", 1) == 1, (split, n)
+    # the full run's fault-size split has its own cnn_envelope (the ensemble); sim->real has not
+    full = _Runner(cfg, base, src, REPO, quick=False, progress=False, overwrite=False)
+    assert full.params("cnn_envelope", "fault_size")["n_members"] == 5
+    assert full.params("cnn_envelope").get("n_members", 1) == 1
