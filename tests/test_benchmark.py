@@ -169,6 +169,17 @@ def test_quick_targets_normal_half_and_da(quick):
     # 97.mat has 243,938 samples at 48 kHz (5.08 s): its second half gives two 1 s windows
     assert res["normal_part"] == [0.5, 1.0]
     assert recs["cwru_de", "97.mat"]["n_windows"] == recs["cwru_fe", "97.mat"]["n_windows"] == 2
+    # every sim-to-real scenario (ablation and uncalibrated corpus included) tests that half only;
+    # the real-to-real splits never test the normal record
+    tested_normal = {
+        r["scenario"]: p["n_windows"]
+        for r in res["results"]
+        for p in r["per_recording"]
+        if p["file"] == "97.mat"
+    }
+    assert any(s.startswith("ablation_") for s in tested_normal)
+    assert not any(s.endswith("_split") for s in tested_normal)
+    assert set(tested_normal.values()) == {2}, tested_normal
     assert any("second half" in n for n in res["notes"])
     assert any("unlabelled" in n for n in res["notes"])
     da = [r for r in res["results"] if r["scenario"] == "sim_to_real_da"]

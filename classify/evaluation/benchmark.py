@@ -1636,7 +1636,9 @@ def _execute(
         return recs, recording_windows(recs, cfg.window_s)
 
     s2r = targets[primary].sim_to_real
-    real, real_w = with_whole_normal(primary)
+    # the sim-to-real scenarios below (uncalibrated, ablation) test what sim_to_real tests: with
+    # normal_part, only the part of the normal record that did not calibrate the corpora
+    real = real_by[primary]
     # the same corpus without the calibration: what the calibration is worth (primary target)
     unc = [n for n in s2r.uncalibrated if n in names and n != "rules"] if s2r.calibration else []
     for seed in seeds if unc else []:
@@ -1697,7 +1699,7 @@ def _execute(
             },
         ),
     }
-    split_sets = {primary: (real, real_w)}
+    split_sets = {}
     for scen, (enabled, kw) in split_cfg.items():
         if not enabled:
             continue
