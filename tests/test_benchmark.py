@@ -415,6 +415,18 @@ def test_evaluate_accepts_the_benchmark_model_file(quick, tmp_path):
     assert d["n_recordings"] == 3 and d["settings"]["classifier"] == "logistic"
 
 
+def _config_on_quick_corpora(out: Path) -> dict:
+    """The benchmark config as a dict that runs on the real CWRU records and the quick run's cached
+    corpora (``out``: nothing simulates), its corpus paths absolute, no uncalibrated corpus."""
+    data = yaml.safe_load(CONFIG.read_text())
+    for t in data["targets"].values():
+        for key in ("config", "calibration"):
+            t["sim_to_real"][key] = str(REPO / "configs" / t["sim_to_real"][key])
+        t["sim_to_real"]["uncalibrated"] = []
+    data.update(root=str(CWRU), cache=str(out / "sims"))
+    return data
+
+
 @needs_quick
 def test_dann_scenario_on_the_quick_corpora(quick, tmp_path):
     """sim_to_real_da_dann (skipped by --quick itself, for its time): the config's cnn_envelope on the
@@ -424,16 +436,10 @@ def test_dann_scenario_on_the_quick_corpora(quick, tmp_path):
     from classify.models.classifiers import load_classifier
 
     out, res, _ = quick
-    data = yaml.safe_load(CONFIG.read_text())
-    de = data["targets"]["cwru_de"]
-    for key in ("config", "calibration"):
-        de["sim_to_real"][key] = str(REPO / "configs" / de["sim_to_real"][key])
-    de["sim_to_real"]["uncalibrated"] = []
+    data = _config_on_quick_corpora(out)
     data.update(
-        root=str(CWRU),
-        cache=str(out / "sims"),  # the quick run's corpora: nothing simulates
         classifiers={"cnn_envelope": data["classifiers"]["cnn_envelope"]},
-        targets={"cwru_de": de},
+        targets={"cwru_de": data["targets"]["cwru_de"]},
         da={"classifiers": [], "dann_classifiers": ["cnn_envelope"], "dann_weight": 0.5},
         ablation={"enabled": False},
         splits={k: {"enabled": False} for k in ("fault_size", "load", "recording")},
@@ -475,15 +481,9 @@ def test_fan_end_fault_size_split_on_the_quick_records(quick, tmp_path):
     splits on the quick records and the quick run's cached corpora, rules and tree only."""
     out, quick_res, _ = quick
     assert {r["target"] for r in quick_res["results"] if r["scenario"] == "fault_size_split"} == {"cwru_de"}
-    data = yaml.safe_load(CONFIG.read_text())
+    data = _config_on_quick_corpora(out)
     assert data["splits"]["fault_size"]["targets"] == ["cwru_de", "cwru_fe"]
-    for t in data["targets"].values():
-        for key in ("config", "calibration"):
-            t["sim_to_real"][key] = str(REPO / "configs" / t["sim_to_real"][key])
-        t["sim_to_real"]["uncalibrated"] = []
     data.update(
-        root=str(CWRU),
-        cache=str(out / "sims"),  # the quick run's corpora: nothing simulates
         classifiers={"rules": {}, "tree": {}},
         da={"enabled": False},
         ablation={"enabled": False},
