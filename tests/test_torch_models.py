@@ -558,3 +558,49 @@ def test_dann_never_reads_the_target_labels(windows):
     ]
     for other in fits[1:]:
         np.testing.assert_array_equal(other.predict_proba(small), fits[0].predict_proba(small))
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_dann_stop_fixed_leaves_fits_without_dann_unchanged(windows, name):
+    """dann_stop "fixed" acts on DANN fits only: without a domain loss (dann_weight 0, with or
+    without target windows) the network is the default one bit for bit; the default is "source"."""
+    from classify.models import neural as tm
+
+    small = _subset(windows, np.arange(0, len(windows), 3))
+    fast = {**FAST, "max_epochs": 3, "patience": 1}
+    assert getattr(tm, name)().dann_stop == "source"
+    a = getattr(tm, name)(**fast).fit(small)
+    for b in (
+        getattr(tm, name)(**fast, dann_stop="fixed").fit(small),
+        getattr(tm, name)(**fast, dann_stop="fixed").fit(small, target=_noisy_target(small)),
+    ):
+        sa, sb = a.net_.state_dict(), b.net_.state_dict()
+        assert list(sa) == list(sb) and all(torch.equal(sa[k], sb[k]) for k in sa)
+        assert a.history_ == b.history_ and a.best_epoch_ == b.best_epoch_ and a.stopped_by_ == b.stopped_by_
+
+
+def test_dann_stop_fixed_trains_max_epochs_and_keeps_the_last_weights(windows, tmp_path):
+    """dann_stop "fixed" with DANN: no early stopping (patience 1 would stop the source-stopped fit),
+    every epoch's validation loss recorded, the last epoch kept, the reversal at full strength;
+    "source" is the default DANN fit bit for bit; the option is saved and checked."""
+    from classify.models import neural as tm
+    from classify.models.classifiers import load_classifier, save_model
+
+    small = _subset(windows, np.arange(0, len(windows), 3))
+    target = _noisy_target(small)
+    kw = {**FAST, "max_epochs": 5, "patience": 1, "dann_weight": 1.0, "lr": 0.03}  # stops at epoch 2
+    src = tm.CnnRawModel(**kw).fit(small, target=target)
+    same = tm.CnnRawModel(**kw, dann_stop="source").fit(small, target=target)
+    np.testing.assert_array_equal(same.predict_proba(small), src.predict_proba(small))
+    assert src.stopped_by_ == "early_stopping" and src.n_epochs_ < 5  # the case the option is for
+    fixed = tm.CnnRawModel(**kw, dann_stop="fixed").fit(small, target=target)
+    assert fixed.n_epochs_ == 5 and fixed.best_epoch_ == 5 and "dann_stop: fixed" in fixed.stopped_by_
+    assert all("val_loss" in r for r in fixed.history_) and fixed.history_[-1]["dann_lambda"] > 0.99
+    assert fixed.history_[: src.n_epochs_] == src.history_  # the same epochs until the source stopped
+    assert not np.array_equal(fixed.predict_proba(small), src.predict_proba(small))
+    assert fixed.dann_["stop"] == "fixed" and src.dann_["stop"] == "source"
+    back = load_classifier(save_model(fixed, tmp_path / "fixed.safetensors"))
+    assert back.get_params()["dann_stop"] == "fixed" and back.training_["best_epoch"] == 5
+    np.testing.assert_array_equal(back.predict_proba(small), fixed.predict_proba(small))
+    with pytest.raises(FrbdError, match="dann_stop must be 'source' or 'fixed'"):
+        tm.CnnRawModel(**kw, dann_stop="last").fit(small, target=target)

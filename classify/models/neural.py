@@ -379,6 +379,7 @@ class _TorchWindowModel:
         "augment",
         "coral_weight",
         "dann_weight",
+        "dann_stop",
         "modulation_copies",
         "n_members",
         "label_smoothing",
@@ -406,9 +407,11 @@ class _TorchWindowModel:
         mixup: float = 0.0,
         swa_epochs: int = 0,
         dann_weight: float = 0.0,
+        dann_stop: str = "source",
     ) -> None:
         self.seed = seed
         self.dann_weight = dann_weight
+        self.dann_stop = dann_stop
         self.n_members = n_members
         self.label_smoothing = label_smoothing
         self.mixup = mixup
@@ -469,6 +472,10 @@ class _TorchWindowModel:
             isinstance(self.augment, (bool, np.bool_)), f"augment must be true or false, got {self.augment!r}"
         )
         need(self.val_fraction < 1, f"val_fraction must be in [0, 1), got {self.val_fraction!r}")
+        need(
+            self.dann_stop in ("source", "fixed"),
+            f"dann_stop must be 'source' or 'fixed', got {self.dann_stop!r}",
+        )
         need(
             isinstance(self.n_threads, (int, np.integer)) and self.n_threads >= 1,
             f"n_threads must be an int >= 1, got {self.n_threads!r}",
@@ -537,7 +544,8 @@ class _TorchWindowModel:
             DANN (Ganin & Lempitsky 2015) adds ``dann_weight`` times the loss of a small domain
             classifier (source or target?) on those features, reached through a gradient reversal
             layer of strength :func:`dann_lambda` of the training progress (epochs over
-            ``max_epochs``), so the features learn to hide the domain.
+            ``max_epochs``), so the features learn to hide the domain; with ``dann_stop``
+            "fixed", such a fit trains exactly ``max_epochs`` and keeps the last weights.
 
         Returns
         -------
@@ -624,6 +632,7 @@ class _TorchWindowModel:
                 "weight": float(self.dann_weight),
                 "n_target_windows": int(Zt.shape[0]),
                 "schedule": "2/(1+exp(-10 p))-1, p = epochs done / max_epochs",
+                "stop": str(self.dann_stop),
                 "domain_head": f"{(net if int(self.n_members) == 1 else net.members[0])[-1].in_features}"
                 f"-{DANN_HIDDEN}-1 MLP on the penultimate features (used in training only, not saved)",
             }
@@ -682,6 +691,7 @@ class _TorchWindowModel:
         history: list[dict[str, float]] = []
         best_loss, best_epoch, best_state, bad = math.inf, 0, None, 0
         stop = "max_epochs"
+        fixed = head is not None and self.dann_stop == "fixed"  # DANN: no early stopping on the source
         for epoch in range(1, int(self.max_epochs) + 1):
             rec = {"epoch": epoch, **self._epoch(net, opt, train_loss, Zt, yt, Tt, tr, rng, head, epoch)}
             if va.size:
@@ -695,10 +705,10 @@ class _TorchWindowModel:
                 else:
                     bad += 1
             history.append(rec)
-            if va.size and bad >= int(self.patience):
+            if va.size and bad >= int(self.patience) and not fixed:
                 stop = "early_stopping"
                 break
-        if best_state is not None:
+        if best_state is not None and not fixed:
             net.load_state_dict(best_state)
         else:
             best_epoch = len(history)
@@ -708,7 +718,13 @@ class _TorchWindowModel:
             )
         self.history_ = history
         self.best_epoch_ = best_epoch
-        self.stopped_by_ = stop if va.size else "max_epochs (no validation split: one bearing per class)"
+        self.stopped_by_ = (
+            "max_epochs (dann_stop: fixed, the last weights kept)"
+            if fixed
+            else stop
+            if va.size
+            else "max_epochs (no validation split: one bearing per class)"
+        )
         self.n_epochs_ = len(history)
 
     def _epoch(self, net, opt, loss_fn, Zt, yt, Tt, tr, rng, head=None, epoch: int = 1) -> dict[str, float]:
@@ -1144,6 +1160,12 @@ class CnnRawModel(_TorchWindowModel):
         Weight of the DANN domain-classifier loss (through a gradient reversal layer) when ``fit``
         is given unlabelled ``target`` windows (default 0: none; the domain classifier is not
         saved).
+    dann_stop : {"source", "fixed"}
+        How a DANN fit (``dann_weight`` > 0 and ``target`` windows) stops: "source" (default)
+        early-stops on the simulated bearings' validation loss like any fit and keeps the best
+        epoch's weights; "fixed" trains exactly ``max_epochs`` and keeps the last weights, so the
+        gradient reversal reaches its full strength (the validation loss is still recorded).
+        Fits without DANN are not affected.
     modulation_copies : int
         Shaft-modulated copies of each training window (:func:`shaft_modulated`; needs ``fs``
         and ``speed_rpm``), 0 for none.
@@ -1222,7 +1244,8 @@ class CnnEnvelopeModel(_TorchWindowModel):
         Points of the order axis (default 384, steps of 1/32 order).
     highpass_fraction : float
         High-pass edge before enveloping, as a fraction of the Nyquist frequency (default 0.1).
-    augment, coral_weight, dann_weight, modulation_copies, n_members, label_smoothing, mixup, swa_epochs
+    augment, coral_weight, dann_weight, dann_stop, modulation_copies, n_members, label_smoothing,
+    mixup, swa_epochs
         As for :class:`CnnRawModel`.
     floor_orders : float, optional
         Divide each spectrum by its running median over this many orders (its local floor)
@@ -1275,9 +1298,11 @@ class CnnEnvelopeModel(_TorchWindowModel):
         mixup: float = 0.0,
         swa_epochs: int = 0,
         dann_weight: float = 0.0,
+        dann_stop: str = "source",
     ) -> None:
         super().__init__(
             dann_weight=dann_weight,
+            dann_stop=dann_stop,
             n_members=n_members,
             label_smoothing=label_smoothing,
             mixup=mixup,
