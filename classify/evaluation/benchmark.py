@@ -388,7 +388,7 @@ def load_benchmark_config(config) -> tuple[BenchmarkConfig, Path, str]:
         ("quick.split_classifiers", cfg.quick.split_classifiers or []),
         *(
             (f"splits.{k}.classifiers", getattr(cfg.splits, k).classifiers or [])
-            for k in ("fault_size", "load", "recording")
+            for k in _SPLIT_KEYS.values()
         ),
     ):
         for n in names:
@@ -399,7 +399,7 @@ def load_benchmark_config(config) -> tuple[BenchmarkConfig, Path, str]:
             raise FrbdError(f"{source}: ablation.classifiers: {n!r} is not a model on the physics features")
     for n, params in cfg.classifiers.items():
         _check_params(source, n, {**params, **cfg.quick.classifiers.get(n, {})})
-    for k in ("fault_size", "load", "recording"):
+    for k in _SPLIT_KEYS.values():
         split = getattr(cfg.splits, k)
         for n, params in split.params.items():
             if n not in CLASSIFIER_NAMES:
@@ -414,7 +414,7 @@ def load_benchmark_config(config) -> tuple[BenchmarkConfig, Path, str]:
     for t in cfg.quick.target_records:
         if t not in targets_of(cfg):
             raise FrbdError(f"{source}: quick.target_records: unknown target {t!r}")
-    for k in ("fault_size", "load", "recording"):
+    for k in _SPLIT_KEYS.values():
         for t in getattr(cfg.splits, k).targets or []:
             if t not in targets_of(cfg):
                 unknown = UnknownNameError("target", t, list(targets_of(cfg)))
