@@ -356,6 +356,60 @@ def test_local_floor_gives_line_height_above_floor(windows):
     assert np.allclose(np.median(base, axis=1), np.log1p(1.0), atol=1e-4)
 
 
+def test_envelope_bands_and_prewhitening_of_the_spectra(windows):
+    """n_bands: channel 0 is the whole band's spectrum as before, the others its equal parts;
+    prewhiten: the spectra do not change when the transfer path reshapes the magnitude spectrum
+    (a zero-phase filter), while without pre-whitening they do."""
+    from classify.models.neural import order_envelope_spectra
+
+    m = windows.meta
+    fs, rpm = m["fs"].to_numpy(float), m["speed_rpm"].to_numpy(float)
+    X = windows.X[:12].astype(np.float64)
+    S = order_envelope_spectra(X, fs[:12], rpm[:12], floor_orders=1.0)
+    B = order_envelope_spectra(X, fs[:12], rpm[:12], floor_orders=1.0, n_bands=3)
+    assert B.shape == (12, 4, S.shape[1]) and B.dtype == np.float32
+    np.testing.assert_array_equal(B[:, 0], S)
+    assert not np.allclose(B[:, 1], B[:, 3], atol=0.05)  # the bands see different carriers
+    # a smooth zero-phase magnitude shaping (a resonance at 3 kHz, 20 dB) applied by the FFT
+    f = np.fft.fftfreq(X.shape[1], 1 / 12_000.0)
+    H = 1.0 + 9.0 / (1.0 + ((np.abs(f) - 3000.0) / 300.0) ** 2)
+    Y = np.real(np.fft.ifft(np.fft.fft(X, axis=1) * H, axis=1))
+    P = order_envelope_spectra(X, fs[:12], rpm[:12], prewhiten=True)
+    np.testing.assert_allclose(order_envelope_spectra(Y, fs[:12], rpm[:12], prewhiten=True), P, atol=1e-4)
+    assert (
+        np.abs(
+            order_envelope_spectra(Y, fs[:12], rpm[:12]) - order_envelope_spectra(X, fs[:12], rpm[:12])
+        ).max()
+        > 0.1
+    )
+
+
+def test_envelope_model_with_bands_and_prewhitening(windows):
+    """The options reach the network (channels), the statistics, the saved state and explain();
+    bad values are one-line errors."""
+    from classify.models import neural as tm
+
+    small = _subset(windows, np.arange(0, len(windows), 3))
+    fast = {**FAST, "max_epochs": 1}
+    m = tm.CnnEnvelopeModel(**fast, floor_orders=1.0, n_bands=2, prewhiten=True).fit(small)
+    assert m.mean_.shape == (3, 384) and m.net_[0][0].in_channels == 3
+    g = tm.CnnEnvelopeModel(**fast, n_bands=2, standardise="global").fit(small)
+    assert g.mean_.shape == (3, 384) and np.unique(g.mean_).size == 1
+    text = m.explain()
+    assert "pre-whitened" in text and "3 channels" in text
+    back = type(m).from_state(m.get_state())
+    np.testing.assert_array_equal(back.predict_proba(small), m.predict_proba(small))
+    ad = m.adapted(small)
+    assert ad.predict_proba(small).shape == (len(small), m.classes_.size)
+    for bad, match in (
+        ({"n_bands": -1}, "n_bands"),
+        ({"n_bands": 1.5}, "n_bands"),
+        ({"prewhiten": "yes"}, "prewhiten"),
+    ):
+        with pytest.raises(FrbdError, match=match):
+            tm.CnnEnvelopeModel(**fast, **bad).fit(small)
+
+
 def test_envelope_options_global_standardisation_and_copies(windows):
     """standardise='global' keeps one mean/std for every bin; modulation_copies multiplies the
     training windows (copies on the side of their original); both saved and described."""

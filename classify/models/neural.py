@@ -162,6 +162,8 @@ def order_envelope_spectra(
     highpass_fraction: float = 0.1,
     pad_factor: int = 4,
     floor_orders: float | None = None,
+    prewhiten: bool = False,
+    n_bands: int = 0,
 ) -> np.ndarray:
     """Squared envelope spectra of windows on a shaft-order axis, log-compressed.
 
@@ -189,50 +191,72 @@ def order_envelope_spectra(
         Zero-padding of the squared envelope before its FFT (finer interpolation).
     floor_orders : float, optional
         Width in orders of the running median that is the floor (default: the global median).
+    prewhiten : bool
+        Cepstrum pre-whitening first (each window's spectrum divided by its magnitude, as
+        :func:`classify.features.envelope.prewhiten_spectra` does for the rules): removes the
+        discrete components and equalises the resonances of the transfer path.
+    n_bands : int
+        0 (default): one spectrum per window, of the whole band above the high-pass edge. k > 0:
+        that spectrum plus those of k bands of equal width between the high-pass edge and the
+        Nyquist frequency, as k + 1 channels (each divided by its own floor).
 
     Returns
     -------
-    ndarray of float32, shape (n_windows, n_orders)
+    ndarray of float32, shape (n_windows, n_orders), or (n_windows, n_bands + 1, n_orders) when
+    ``n_bands`` > 0
     """
     from scipy import fft as sfft
 
     X = np.asarray(X, dtype=np.float64)
     n, w = X.shape
     orders = np.arange(1, n_orders + 1) * (max_order / n_orders)
-    out = np.empty((n, n_orders), dtype=np.float64)
     n_pad = pad_factor * w
     n_bins = n_pad // 2 + 1
+    half = w // 2
+    k_hp = int(math.floor(highpass_fraction * (w // 2)))
+    # bins [lo, hi) of each channel's analytic spectrum; hi == half + 1 keeps the Nyquist bin as the
+    # whole band always did
+    k0 = max(k_hp, 1)
+    ranges = [(k0, half + 1)]
+    if n_bands:
+        edges = np.round(np.linspace(k0, half + 1, int(n_bands) + 1)).astype(int)
+        ranges += [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+    out = np.empty((n, len(ranges), n_orders), dtype=np.float64)
     for lo in range(0, n, _ENV_CHUNK):
         a = X[lo : lo + _ENV_CHUNK]
         Xf = sfft.fft(a, axis=1)
-        k_hp = int(math.floor(highpass_fraction * (w // 2)))
-        analytic = np.zeros_like(Xf)
-        half = w // 2
-        analytic[:, max(k_hp, 1) : half + (w % 2)] = 2.0 * Xf[:, max(k_hp, 1) : half + (w % 2)]
-        if w % 2 == 0 and k_hp <= half:
-            analytic[:, half] = Xf[:, half]
-        env = np.abs(sfft.ifft(analytic, axis=1)) ** 2
-        env -= env.mean(axis=1, keepdims=True)
-        ses = np.abs(sfft.rfft(env, n=n_pad, axis=1)) / w
+        if prewhiten:
+            mag = np.abs(Xf)
+            Xf = np.divide(Xf, mag, out=np.zeros_like(Xf), where=mag > 0)
         fr = np.asarray(speed_rpm[lo : lo + _ENV_CHUNK], dtype=np.float64) / 60.0
         df = np.asarray(fs_hz[lo : lo + _ENV_CHUNK], dtype=np.float64) / n_pad
         bins = orders[None, :] * (fr / df)[:, None]  # fractional FFT bin of every order
         i0 = np.minimum(np.floor(bins).astype(np.int64), n_bins - 2)
         frac = bins - i0
-        left = np.take_along_axis(ses, i0, axis=1)
-        right = np.take_along_axis(ses, i0 + 1, axis=1)
-        vals = left + frac * (right - left)
-        vals[bins > n_bins - 1] = 0.0  # above the Nyquist frequency
-        out[lo : lo + a.shape[0]] = vals
+        for c, (b_lo, b_hi) in enumerate(ranges):
+            analytic = np.zeros_like(Xf)
+            top = min(b_hi, half + (w % 2))
+            analytic[:, b_lo:top] = 2.0 * Xf[:, b_lo:top]
+            if w % 2 == 0 and b_hi == half + 1 and k_hp <= half:
+                analytic[:, half] = Xf[:, half]
+            env = np.abs(sfft.ifft(analytic, axis=1)) ** 2
+            env -= env.mean(axis=1, keepdims=True)
+            ses = np.abs(sfft.rfft(env, n=n_pad, axis=1)) / w
+            left = np.take_along_axis(ses, i0, axis=1)
+            right = np.take_along_axis(ses, i0 + 1, axis=1)
+            vals = left + frac * (right - left)
+            vals[bins > n_bins - 1] = 0.0  # above the Nyquist frequency
+            out[lo : lo + a.shape[0], c] = vals
     if floor_orders is None:
-        floor = np.median(out, axis=1, keepdims=True)
+        floor = np.median(out, axis=2, keepdims=True)
     else:
         from scipy.ndimage import median_filter
 
         width = max(3, int(round(floor_orders * n_orders / max_order)) | 1)  # odd number of points
-        floor = median_filter(out, size=(1, width), mode="nearest")
+        floor = median_filter(out, size=(1, 1, width), mode="nearest")
     out = np.log1p(out / np.maximum(floor, 1e-300))
-    return out.astype(np.float32)
+    out = out.astype(np.float32)
+    return out if n_bands else out[:, 0]
 
 
 # ---- networks ----------------------------------------------------------------------------
@@ -256,14 +280,14 @@ def _raw_net(window: int, n_classes: int) -> nn.Module:
     return nn.Sequential(features, nn.Flatten(), nn.Linear(n_flat, 100), nn.ReLU(), nn.Linear(100, n_classes))
 
 
-def _envelope_net(n_orders: int, n_classes: int) -> nn.Module:
+def _envelope_net(n_orders: int, n_classes: int, n_channels: int = 1) -> nn.Module:
     """Conv 8x7, 16x5, 32x5, 32x3 (each pooled by 2) on the order axis, then 64 -> classes."""
     layers: list[nn.Module] = []
-    for c_in, c_out, k in ((1, 8, 7), (8, 16, 5), (16, 32, 5), (32, 32, 3)):
+    for c_in, c_out, k in ((n_channels, 8, 7), (8, 16, 5), (16, 32, 5), (32, 32, 3)):
         layers += _block(c_in, c_out, k)
     features = nn.Sequential(*layers)
     with torch.no_grad():
-        n_flat = int(features(torch.zeros(1, 1, n_orders)).numel())
+        n_flat = int(features(torch.zeros(1, n_channels, n_orders)).numel())
     return nn.Sequential(
         features, nn.Flatten(), nn.Dropout(0.2), nn.Linear(n_flat, 64), nn.ReLU(), nn.Linear(64, n_classes)
     )
@@ -1253,12 +1277,17 @@ class CnnEnvelopeModel(_TorchWindowModel):
     standardise : {"per_bin", "global"}
         Standardise each order bin with its own training mean and std (default) or all bins with
         one mean and std (keeps the relative line heights).
+    prewhiten : bool
+        Cepstrum pre-whitening of each window before the envelope (default False), as the rules do.
+    n_bands : int
+        Besides the whole band, the spectra of this many equal-width bands between the high-pass
+        edge and Nyquist as further input channels (default 0: one channel).
 
     Attributes
     ----------
     classes_ : ndarray of str
     history_ : list of dict
-    mean_, std_ : ndarray of shape (n_orders,)
+    mean_, std_ : ndarray of shape (n_orders,), or (n_bands + 1, n_orders) with bands
         Standardisation statistics of the training spectra.
     """
 
@@ -1271,6 +1300,8 @@ class CnnEnvelopeModel(_TorchWindowModel):
         "highpass_fraction",
         "floor_orders",
         "standardise",
+        "prewhiten",
+        "n_bands",
     )
 
     def __init__(
@@ -1299,6 +1330,8 @@ class CnnEnvelopeModel(_TorchWindowModel):
         swa_epochs: int = 0,
         dann_weight: float = 0.0,
         dann_stop: str = "source",
+        prewhiten: bool = False,
+        n_bands: int = 0,
     ) -> None:
         super().__init__(
             dann_weight=dann_weight,
@@ -1325,6 +1358,8 @@ class CnnEnvelopeModel(_TorchWindowModel):
         self.highpass_fraction = highpass_fraction
         self.floor_orders = floor_orders
         self.standardise = standardise
+        self.prewhiten = prewhiten
+        self.n_bands = n_bands
 
     def _check_params(self) -> None:
         super()._check_params()
@@ -1346,6 +1381,11 @@ class CnnEnvelopeModel(_TorchWindowModel):
             raise FrbdError(
                 f"{self.name}: standardise must be 'per_bin' or 'global', got {self.standardise!r}"
             )
+        if not isinstance(self.prewhiten, (bool, np.bool_)):
+            raise FrbdError(f"{self.name}: prewhiten must be true or false, got {self.prewhiten!r}")
+        nb = self.n_bands
+        if not (isinstance(nb, (int, np.integer)) and not isinstance(nb, bool) and 0 <= nb <= 16):
+            raise FrbdError(f"{self.name}: n_bands must be an int from 0 to 16, got {nb!r}")
 
     def _check_window_length(self, n: int) -> None:
         if n < 256:
@@ -1368,12 +1408,24 @@ class CnnEnvelopeModel(_TorchWindowModel):
             n_orders=int(self.n_orders),
             highpass_fraction=float(self.highpass_fraction),
             floor_orders=None if self.floor_orders is None else float(self.floor_orders),
+            prewhiten=bool(self.prewhiten),
+            n_bands=int(self.n_bands),
         )
 
     def _features(self, X: np.ndarray, meta: Any) -> np.ndarray:
-        return self._spectra(X, meta)[:, None, :]
+        S = self._spectra(X, meta)
+        return S if int(self.n_bands) else S[:, None, :]
 
     def _fit_stats(self, F: np.ndarray) -> None:
+        if F.shape[1] > 1:  # channels (n_bands): statistics per channel and bin, or one for all
+            S = F.astype(np.float64)
+            if self.standardise == "global":
+                self.mean_ = np.full(S.shape[1:], S.mean(), dtype=np.float32)
+                self.std_ = np.full(S.shape[1:], max(float(S.std()), 1e-6), dtype=np.float32)
+            else:
+                self.mean_ = S.mean(axis=0).astype(np.float32)
+                self.std_ = np.maximum(S.std(axis=0), 1e-6).astype(np.float32)
+            return
         S = F[:, 0, :].astype(np.float64)
         if self.standardise == "global":  # one mean and std for every bin: keeps line heights
             self.mean_ = np.full(S.shape[1], S.mean(), dtype=np.float32)
@@ -1389,7 +1441,7 @@ class CnnEnvelopeModel(_TorchWindowModel):
         self._fit_stats(F)
 
     def _build_net(self, n_classes: int) -> nn.Module:
-        return _envelope_net(int(self.n_orders), n_classes)
+        return _envelope_net(int(self.n_orders), n_classes, 1 + int(self.n_bands))
 
     def _preprocessing_state(self) -> dict[str, Any]:
         return {
@@ -1400,6 +1452,8 @@ class CnnEnvelopeModel(_TorchWindowModel):
             "pad_factor": 4,
             "floor_orders": None if self.floor_orders is None else float(self.floor_orders),
             "standardise": str(self.standardise),
+            "prewhiten": bool(self.prewhiten),
+            "n_bands": int(self.n_bands),
             "mean": self.mean_.tolist(),
             "std": self.std_.tolist(),
         }
@@ -1415,13 +1469,20 @@ class CnnEnvelopeModel(_TorchWindowModel):
             else f"its running median over {self.floor_orders:g} orders (the local floor)"
         )
         stats = "per order bin" if self.standardise == "per_bin" else "globally (one mean/std)"
+        pw = "cepstrum pre-whitened, " if self.prewhiten else ""
+        bands = (
+            f", as {int(self.n_bands) + 1} channels (the whole band and {int(self.n_bands)} equal bands)"
+            if int(self.n_bands)
+            else ""
+        )
         mod = (
             f"; {self.modulation_copies} shaft-modulated copies of each training window"
             if self.modulation_copies
             else ""
         )
         return (
-            f"high-pass above {self.highpass_fraction:g} x Nyquist, squared envelope spectrum resampled "
-            f"onto {self.n_orders} points of 0-{self.max_order:g} shaft orders (each window's speed_rpm), "
+            f"{pw}high-pass above {self.highpass_fraction:g} x Nyquist, squared envelope spectrum{bands} "
+            f"resampled onto {self.n_orders} points of 0-{self.max_order:g} shaft orders "
+            "(each window's speed_rpm), "
             f"divided by {floor}, log1p, standardised {stats} with training mean/std{mod}"
         )
