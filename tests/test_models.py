@@ -84,6 +84,7 @@ def test_names_and_unknown_names():
         "forest",
         "svm",
         "hybrid",
+        "mlp",
         "cnn_raw",
         "cnn_envelope",
     )

@@ -18,7 +18,7 @@ from frbd_data.errors import FrbdError, check_output_path
     "--out",
     type=click.Path(path_type=Path, dir_okay=False),
     required=True,
-    help="Model file to write: .skops (tree, logistic, forest, svm, rules) or .safetensors (the CNNs).",
+    help="Model file to write: .skops (rules and the feature models) or .safetensors (the CNNs).",
 )
 @click.option("--window-s", type=float, default=1.0, show_default=True, help="Window in s.")
 @click.option(
@@ -31,7 +31,7 @@ from frbd_data.errors import FrbdError, check_output_path
 @click.option("--overwrite", is_flag=True, help="Replace an existing model file.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 def train(name, dataset, out, window_s, params, overwrite, as_json):
-    """Train classifier NAME (tree, logistic, forest, svm, hybrid, cnn_raw, cnn_envelope; rules
+    """Train classifier NAME (tree, logistic, forest, svm, hybrid, mlp, cnn_raw, cnn_envelope; rules
     learns nothing) on the labelled signals of DATASET, a folder written by ``frbd sweep``, and
     write it to --out: a skops file (.skops) for the scikit-learn models, a safetensors file
     (.safetensors) for the CNNs, with the metadata as JSON; both load without running code.

@@ -1,7 +1,7 @@
 """The frbd classifiers behind one interface, and their model files.
 
-Every classifier (``rules``, ``tree``, ``logistic``, ``forest``, ``svm``, ``cnn_raw``,
-``cnn_envelope``) is a :class:`WindowModel`: it is fitted on and predicts
+Every classifier (``rules``, ``tree``, ``logistic``, ``forest``, ``svm``, ``hybrid``, ``mlp``,
+``cnn_raw``, ``cnn_envelope``) is a :class:`WindowModel`: it is fitted on and predicts
 :class:`~frbd_data.recordings.Windows` (samples plus one metadata row per window, so that each
 window is analysed at its own sampling rate, shaft speed and bearing), with labels in the
 ``fault_type`` vocabulary (normal, inner, outer, rolling_element).
@@ -13,6 +13,9 @@ window is analysed at its own sampling rate, shaft speed and bearing), with labe
   in dB): a shallow decision tree (its thresholds printed by :meth:`WindowModel.explain`) and a
   standardised multinomial logistic regression (its coefficients per class and feature).
 * ``forest``, ``svm``: feature baselines (random forest; RBF SVM with Platt probabilities).
+* ``hybrid``: the forest with the rules' confirmed fault families as a prior.
+* ``mlp``: a small neural network (scikit-learn's multi-layer perceptron) on the same standardised
+  physics features: the neural classifier on the model-based representation.
 * ``cnn_raw``, ``cnn_envelope``: torch CNNs in :mod:`classify.models.neural` (imported only when
   asked for).
 
@@ -53,6 +56,7 @@ __all__ = [
     "ForestModel",
     "HybridModel",
     "LogisticModel",
+    "MlpModel",
     "RulesModel",
     "SvmModel",
     "TreeModel",
@@ -73,6 +77,7 @@ CLASSIFIER_NAMES: tuple[str, ...] = (
     "forest",
     "svm",
     "hybrid",
+    "mlp",
     "cnn_raw",
     "cnn_envelope",
 )
@@ -578,6 +583,78 @@ class SvmModel(_FeatureModel):
         )
 
 
+class MlpModel(_FeatureModel):
+    """A small neural network on the standardised physics features: scikit-learn's
+    :class:`~sklearn.neural_network.MLPClassifier` (ReLU layers of ``hidden`` units, L2 penalty
+    ``alpha``), trained full-batch by L-BFGS for at most ``max_iter`` iterations (scikit-learn's
+    advice for small training sets: a corpus gives a few hundred windows). The same features as
+    ``forest`` and ``svm``, so that it answers whether a neural classifier does better or worse
+    than those on the model-based representation (the CNNs learn their own representation from
+    the spectra instead).
+
+    The settings were fixed before any run (docs/benchmark.md, "A neural network on the physics
+    features"): two hidden layers of 64 and 32 units, ``alpha`` 1e-3 (ten times scikit-learn's
+    default, for the small corpus), at most 500 iterations.
+    """
+
+    name = "mlp"
+    defaults: ClassVar[dict[str, Any]] = _with_feature_defaults(
+        {"hidden": (64, 32), "alpha": 1e-3, "max_iter": 500, "random_state": 0}
+    )
+
+    def _estimator(self):
+        from sklearn.neural_network import MLPClassifier
+        from sklearn.pipeline import make_pipeline
+        from sklearn.preprocessing import StandardScaler
+
+        p = self.params
+        hidden = p["hidden"]
+        if isinstance(hidden, (int, np.integer)):
+            hidden = (hidden,)
+        if not (
+            isinstance(hidden, (list, tuple))
+            and hidden
+            and all(isinstance(h, (int, np.integer)) and not isinstance(h, bool) and h >= 1 for h in hidden)
+        ):
+            raise FrbdError(f"mlp: hidden must be a list of layer sizes >= 1, got {hidden!r}")
+        return make_pipeline(
+            StandardScaler(),
+            MLPClassifier(
+                hidden_layer_sizes=tuple(int(h) for h in hidden),
+                solver="lbfgs",
+                alpha=p["alpha"],
+                max_iter=p["max_iter"],
+                random_state=p["random_state"],
+            ),
+        )
+
+    def fit(self, windows: Windows, y=None) -> MlpModel:
+        import warnings
+
+        from sklearn.exceptions import ConvergenceWarning
+
+        with warnings.catch_warnings():  # max_iter reached: reported in training_ instead
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            super().fit(windows, y)
+        net = self.estimator_[-1]
+        self.training_["iterations"] = int(net.n_iter_)
+        self.training_["final_loss"] = float(net.loss_)
+        return self
+
+    def explain(self) -> str:
+        self._check_fitted()
+        net = self.estimator_[-1]
+        sizes = [len(self.feature_names_), *net.hidden_layer_sizes, len(self.classes_)]
+        n_par = int(sum(w.size for w in net.coefs_) + sum(b.size for b in net.intercepts_))
+        t = self.training_
+        return (
+            f"{self._header()}\nMLP {'-'.join(map(str, sizes))} "
+            f"(ReLU, L-BFGS, alpha {self.params['alpha']:g}), {n_par} parameters; "
+            f"{t.get('iterations')} iterations, final loss {t.get('final_loss', float('nan')):.4f}; "
+            "not interpretable per feature (use tree or logistic for readable evidence)."
+        )
+
+
 # ---- hybrid: the forest with the rules' evidence --------------------------------------------
 #: The rules' verdict on a window or a recording as the hybrid reads it: the label of a periodic
 #: family found (BPFO outer, BPFI inner, 2xBSF rolling_element), ``impulsive`` (the rules'
@@ -796,9 +873,10 @@ _CLASSES: dict[str, type[WindowModel]] = {
     "forest": ForestModel,
     "svm": SvmModel,
     "hybrid": HybridModel,
+    "mlp": MlpModel,
 }
 #: The classifiers on the physics features.
-FEATURE_MODELS: tuple[str, ...] = ("tree", "logistic", "forest", "svm", "hybrid")
+FEATURE_MODELS: tuple[str, ...] = ("tree", "logistic", "forest", "svm", "hybrid", "mlp")
 
 
 def model_class(name: str) -> type[WindowModel]:
