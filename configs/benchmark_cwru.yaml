@@ -30,6 +30,7 @@ classifiers:                       # name: parameters (classify.models defaults 
   forest: {n_estimators: 200}
   svm: {}
   hybrid: {n_estimators: 200}      # the forest + the rules' confirmed combs as a prior (docs/benchmark.md)
+  mlp: {}                          # a small neural network on the same physics features (settings fixed beforehand)
   cnn_raw: {max_epochs: 12, patience: 3, augment: true}
   # cnn_envelope (issue 12, chosen on the drive end, docs/benchmark.md "The CNNs"): the envelope
   # spectrum over its local floor (running median of 1 order), one mean/std for all bins, and 3
@@ -50,7 +51,7 @@ targets:
       config: cwru_dr.yaml
       calibration: cwru_dr_calibration_de.yaml
       set: {}
-      uncalibrated: [tree, logistic, forest, svm]   # also trained on cwru_dr without the calibration,
+      uncalibrated: [tree, logistic, forest, svm, mlp]   # also trained on cwru_dr without the calibration,
       uncalibrated_set: {sweep.0.samples: 50, sweep.1.samples: 50, sweep.2.samples: 50, sweep.3.samples: 50}
   cwru_fe:
     fault_end: FE
@@ -61,7 +62,7 @@ targets:
       set: {bearing: 6203-2RS}
       uncalibrated: []
 da:                                # sim_to_real_da: the models adapted to the target's unlabelled windows
-  classifiers: [tree, logistic, forest, svm, hybrid, cnn_raw, cnn_envelope]
+  classifiers: [tree, logistic, forest, svm, hybrid, mlp, cnn_raw, cnn_envelope]
   coral_classifiers: [cnn_envelope]   # sim_to_real_da_coral: deep CORAL on the unlabelled windows + AdaBN
   coral_weight: 1.0
   dann_classifiers: [cnn_envelope]    # sim_to_real_da_dann: DANN on the unlabelled windows + AdaBN
@@ -72,7 +73,7 @@ da:                                # sim_to_real_da: the models adapted to the t
 ablation:                          # the primary target's corpus in each variant, 40 signals per class
   set: {sweep.0.samples: 40, sweep.1.samples: 40, sweep.2.samples: 40, sweep.3.samples: 40}
   variants: [rigid_dry, rigid_grease, flexible_dry, flexible_grease]
-  classifiers: [tree, logistic, forest, svm]
+  classifiers: [tree, logistic, forest, svm, mlp]
 splits:                            # real -> real, every seed; on the primary target unless `targets`
   # leave one size out; null: every size (drive end 0.1778, 0.3556, 0.5334, 0.7112; fan end the first
   # three). On the fan end too, as the check of what is chosen on the drive end (docs/benchmark.md
@@ -83,8 +84,8 @@ splits:                            # real -> real, every seed; on the primary ta
   fault_size: {sizes_mm: null, targets: [cwru_de, cwru_fe],
                params: {cnn_envelope: {mixup: 0.2, n_members: 5}}}
   # the CNNs only on the fault-size split (the issue's neural target), to keep the 30-minute budget
-  load: {train_loads_hp: [0, 1], test_loads_hp: [2, 3], classifiers: [rules, tree, logistic, forest, svm, hybrid]}
-  recording: {folds: 4, classifiers: [rules, tree, logistic, forest, svm, hybrid]}   # grouped k-fold over bearing_id
+  load: {train_loads_hp: [0, 1], test_loads_hp: [2, 3], classifiers: [rules, tree, logistic, forest, svm, hybrid, mlp]}
+  recording: {folds: 4, classifiers: [rules, tree, logistic, forest, svm, hybrid, mlp]}   # grouped k-fold over bearing_id
 noise:
   snr_db: [10, 5, 0, -5]
   seed: 0
@@ -105,6 +106,6 @@ quick:                             # --quick: what changes (must finish in < 60 
   recording_folds: 3
   snr_db: [10, -5]
   ablation_variants: [rigid_dry, flexible_grease]
-  split_classifiers: [rules, tree, logistic, forest, svm]   # the CNNs' real splits only in the full run
+  split_classifiers: [rules, tree, logistic, forest, svm, mlp]   # the CNNs' real splits only in the full run
   split_targets: [cwru_de]         # the fan end's fault-size split only in the full run (time; a test runs it)
   dann_classifiers: []             # no sim_to_real_da_dann (time; a test runs it on the quick corpora)

@@ -297,7 +297,7 @@ def test_quick_report_files(quick):
     assert (out / "summary.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # the uncalibrated comparison trains the feature models only, on corpora of their own
     unc = {r["classifier"] for r in res["results"] if r["scenario"] == "sim_to_real_uncalibrated"}
-    assert unc == {"tree", "logistic", "forest", "svm"}
+    assert unc == {"tree", "logistic", "forest", "svm", "mlp"}
     names = res["corpora"]
     assert (
         names["sim_to_real_cwru_de_s0"]["config_sha256"]
