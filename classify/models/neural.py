@@ -207,6 +207,8 @@ def order_envelope_spectra(
     """
     from scipy import fft as sfft
 
+    from classify.features.envelope import prewhiten_spectra
+
     X = np.asarray(X, dtype=np.float64)
     n, w = X.shape
     orders = np.arange(1, n_orders + 1) * (max_order / n_orders)
@@ -226,8 +228,7 @@ def order_envelope_spectra(
         a = X[lo : lo + _ENV_CHUNK]
         Xf = sfft.fft(a, axis=1)
         if prewhiten:
-            mag = np.abs(Xf)
-            Xf = np.divide(Xf, mag, out=np.zeros_like(Xf), where=mag > 0)
+            Xf = prewhiten_spectra(Xf)
         fr = np.asarray(speed_rpm[lo : lo + _ENV_CHUNK], dtype=np.float64) / 60.0
         df = np.asarray(fs_hz[lo : lo + _ENV_CHUNK], dtype=np.float64) / n_pad
         bins = orders[None, :] * (fr / df)[:, None]  # fractional FFT bin of every order
@@ -1417,19 +1418,11 @@ class CnnEnvelopeModel(_TorchWindowModel):
         return S if int(self.n_bands) else S[:, None, :]
 
     def _fit_stats(self, F: np.ndarray) -> None:
-        if F.shape[1] > 1:  # channels (n_bands): statistics per channel and bin, or one for all
-            S = F.astype(np.float64)
-            if self.standardise == "global":
-                self.mean_ = np.full(S.shape[1:], S.mean(), dtype=np.float32)
-                self.std_ = np.full(S.shape[1:], max(float(S.std()), 1e-6), dtype=np.float32)
-            else:
-                self.mean_ = S.mean(axis=0).astype(np.float32)
-                self.std_ = np.maximum(S.std(axis=0), 1e-6).astype(np.float32)
-            return
-        S = F[:, 0, :].astype(np.float64)
+        # one channel: statistics per order bin; channels (n_bands): per channel and bin
+        S = (F[:, 0, :] if F.shape[1] == 1 else F).astype(np.float64)
         if self.standardise == "global":  # one mean and std for every bin: keeps line heights
-            self.mean_ = np.full(S.shape[1], S.mean(), dtype=np.float32)
-            self.std_ = np.full(S.shape[1], max(float(S.std()), 1e-6), dtype=np.float32)
+            self.mean_ = np.full(S.shape[1:], S.mean(), dtype=np.float32)
+            self.std_ = np.full(S.shape[1:], max(float(S.std()), 1e-6), dtype=np.float32)
             return
         self.mean_ = S.mean(axis=0).astype(np.float32)
         self.std_ = np.maximum(S.std(axis=0), 1e-6).astype(np.float32)
