@@ -431,7 +431,8 @@ def _config_on_quick_corpora(out: Path) -> dict:
 def test_dann_scenario_on_the_quick_corpora(quick, tmp_path):
     """sim_to_real_da_dann (skipped by --quick itself, for its time): the config's cnn_envelope on the
     quick run's cached corpora (drive end only), trained with DANN on the target's unlabelled
-    windows, then AdaBN: the results.json contract, the note, and a model file that says so."""
+    windows, then AdaBN, with settings of its own (da.dann_params, here an ensemble of two): the
+    results.json contract, the note, and model files that say so."""
     pytest.importorskip("torch")
     from classify.models.classifiers import load_classifier
 
@@ -440,12 +441,18 @@ def test_dann_scenario_on_the_quick_corpora(quick, tmp_path):
     data.update(
         classifiers={"cnn_envelope": data["classifiers"]["cnn_envelope"]},
         targets={"cwru_de": data["targets"]["cwru_de"]},
-        da={"classifiers": [], "dann_classifiers": ["cnn_envelope"], "dann_weight": 0.5},
+        da={
+            "classifiers": [],
+            "dann_classifiers": ["cnn_envelope"],
+            "dann_weight": 0.5,
+            "dann_params": {"cnn_envelope": {"n_members": 2, "mixup": 0.2}},
+        },
         ablation={"enabled": False},
         splits={k: {"enabled": False} for k in ("fault_size", "load", "recording")},
         noise={"enabled": False},
     )
     data["quick"]["dann_classifiers"] = None
+    data["quick"]["classifiers"]["cnn_envelope"].pop("n_members", None)  # --quick's settings would win
     data["quick"].pop("target_records")  # the fan end is not a target here
     p = tmp_path / "dann.yaml"
     p.write_text(yaml.safe_dump(data))
@@ -468,6 +475,11 @@ def test_dann_scenario_on_the_quick_corpora(quick, tmp_path):
         tmp_path / "r" / "models" / "sim_to_real_da_dann_cwru_de_cnn_envelope.safetensors"
     )
     assert model.needs_target_windows and model.dann_["n_target_windows"] == n_windows
+    assert model.n_members == 2 and model.mixup == 0.2 and len(model.members_) == 2
+    plain = load_classifier(tmp_path / "r" / "models" / "sim_to_real_cwru_de_cnn_envelope.safetensors")
+    assert plain.n_members == 1 and plain.mixup == 0.0  # the unadapted network keeps its settings
+    assert got["dann_classifiers"]["cnn_envelope"]["n_members"] == 2
+    assert any("da.dann_params" in n and "n_members 2" in n for n in got["notes"])
     assert f"DANN during training (domain-adversarial, gradient reversal): weight 0.5, {n_windows}" in (
         model.explain()
     )
@@ -675,6 +687,17 @@ def test_bad_classifier_and_values_are_one_line(tmp_path):
     )
     p = write_config(tmp_path, da={"dann_classifiers": ["cnn_envelope"], "dann_weight": 0})
     assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "dann_weight")
+    p = write_config(tmp_path, da={"dann_classifiers": [], "dann_params": {"cnn_envelope": {"n_members": 2}}})
+    assert_one_line_error(
+        ["benchmark", p, "--report", tmp_path / "r"],
+        "da.dann_params: 'cnn_envelope' is not in da.dann_classifiers",
+    )
+    if importlib.util.find_spec("torch") is not None:  # the CNNs' settings are checked with torch only
+        p = write_config(
+            tmp_path,
+            da={"dann_classifiers": ["cnn_envelope"], "dann_params": {"cnn_envelope": {"n_member": 2}}},
+        )
+        assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "n_member")
     assert_one_line_error(["benchmark", tmp_path / "none.yaml", "--report", tmp_path / "r"], "does not exist")
     p = write_config(tmp_path)
     assert_one_line_error(["benchmark", p, "--report", tmp_path / "r", "--classifiers", "rulez"], "rules")

@@ -255,6 +255,11 @@ class DAConfig(_Strict):
         "(scenario sim_to_real_da_dann)",
     )
     dann_weight: float = Field(1.0, gt=0, description="weight of the DANN domain-classifier loss")
+    dann_params: dict[str, dict[str, Any]] = Field(
+        default_factory=dict,
+        description="settings of the DANN fits only, per CNN, over its `classifiers` settings "
+        "(e.g. {cnn_envelope: {n_members: 5}}); --quick's classifiers settings still win",
+    )
 
 
 class QuickConfig(_Strict):
@@ -407,6 +412,11 @@ def load_benchmark_config(config) -> tuple[BenchmarkConfig, Path, str]:
                 raise FrbdError(f"{source}: splits.{k}.params: {unknown}")
             merged = {**cfg.classifiers.get(n, {}), **params, **cfg.quick.classifiers.get(n, {})}
             _check_params(source, n, merged, where=f"splits.{k}.params")
+    for n, params in cfg.da.dann_params.items():
+        if n not in cfg.da.dann_classifiers:
+            raise FrbdError(f"{source}: da.dann_params: {n!r} is not in da.dann_classifiers")
+        merged = {**cfg.classifiers.get(n, {}), **params, **cfg.quick.classifiers.get(n, {})}
+        _check_params(source, n, merged, where="da.dann_params")
     if cfg.targets is None and cfg.sim_to_real is None:
         raise FrbdError(f"{source}: sim_to_real: missing (required without targets)")
     if cfg.targets is not None and not cfg.targets:
@@ -1022,24 +1032,27 @@ class _Runner:
         p = Path(value)
         return p if p.is_absolute() else (self.base / p)
 
-    def params(self, name: str, split: str | None = None) -> dict:
+    def params(self, name: str, split: str | None = None, extra: Mapping | None = None) -> dict:
         """The parameters of classifier ``name``: ``classifiers``, then (in the real-to-real
-        ``split``, e.g. ``fault_size``) that split's ``params``, then ``quick.classifiers`` under
-        --quick."""
+        ``split``, e.g. ``fault_size``) that split's ``params``, then ``extra`` (a scenario's own,
+        e.g. ``da.dann_params``), then ``quick.classifiers`` under --quick."""
         p = dict(self.cfg.classifiers.get(name, {}))
         if split is not None:
             p.update(getattr(self.cfg.splits, split).params.get(name, {}))
+        p.update(extra or {})
         if self.quick:
             p.update(self.cfg.quick.classifiers.get(name, {}))
         return p
 
-    def make(self, name: str, seed: int | None = None, split: str | None = None):
+    def make(
+        self, name: str, seed: int | None = None, split: str | None = None, extra: Mapping | None = None
+    ):
         """A new classifier ``name`` with the config's parameters (those of the real-to-real
-        ``split`` when given) and, given ``seed``, that training seed (``random_state`` of the
-        feature models, ``seed`` of the CNNs)."""
+        ``split``, then ``extra``, when given) and, given ``seed``, that training seed
+        (``random_state`` of the feature models, ``seed`` of the CNNs)."""
         from classify.models.classifiers import make_model
 
-        p = self.params(name, split)
+        p = self.params(name, split, extra)
         if seed is not None and name != "rules":
             p["seed" if name in _TORCH_NAMES else "random_state"] = int(seed)
         return make_model(name, **p)
@@ -1234,15 +1247,21 @@ def _sim_to_real_seed(
                     n_target_windows_unlabelled=len(real_w),
                 )
             # trained again on the target's windows without their labels (deep CORAL, DANN), then AdaBN
-            for scenario, wanted, param, weight in (
-                ("sim_to_real_da_coral", coral_names, "coral_weight", run.cfg.da.coral_weight),
-                ("sim_to_real_da_dann", dann_names, "dann_weight", run.cfg.da.dann_weight),
+            for scenario, wanted, param, weight, extra in (
+                ("sim_to_real_da_coral", coral_names, "coral_weight", run.cfg.da.coral_weight, None),
+                (
+                    "sim_to_real_da_dann",
+                    dann_names,
+                    "dann_weight",
+                    run.cfg.da.dann_weight,
+                    run.cfg.da.dann_params.get(n),
+                ),
             ):
                 if n not in wanted:
                     continue
                 t1 = time.perf_counter()
                 adapted = (
-                    run.make(n, seed)
+                    run.make(n, seed, extra=extra)
                     .set_params(**{param: float(weight)})
                     .fit(sim_w, target=unlabelled(real_w))
                     .adapted(unlabelled(real_w))
@@ -1578,11 +1597,16 @@ def _execute(
         if cfg.da.enabled and n in cfg.da.dann_classifiers and (dann_pool is None or n in dann_pool)
     ]
     if dann_names:
+        own = "; ".join(
+            f"{n} with {', '.join(f'{k} {v}' for k, v in run.params(n, extra=cfg.da.dann_params[n]).items())}"
+            for n in dann_names
+            if cfg.da.dann_params.get(n)
+        )
         run.notes.append(
             f"sim_to_real_da_dann: {', '.join(dann_names)} trained with DANN (domain-adversarial, gradient "
             f"reversal; weight {cfg.da.dann_weight:g}) on the target's unlabelled windows (every window of "
             "the tested recordings was seen, without its label, during training), then AdaBN on them; no "
-            "test label is used."
+            "test label is used" + (f"; its own settings (da.dann_params): {own}." if own else ".")
         )
     snrs = cfg.quick.snr_db if quick and cfg.quick.snr_db is not None else cfg.noise.snr_db
 
@@ -1788,6 +1812,9 @@ def _execute(
         "window_s": cfg.window_s,
         "resample_hz": cfg.resample_hz,
         "classifiers": {n: run.params(n) for n in names},
+        "dann_classifiers": {  # the DANN fits' own parameters (da.dann_params)
+            n: run.params(n, extra=p) for n, p in cfg.da.dann_params.items() if n in names
+        },
         "split_classifiers": {  # the real-to-real splits' own parameters (splits.<split>.params)
             scen: {n: run.params(n, key) for n in names if n in getattr(cfg.splits, key).params}
             for scen, key in _SPLIT_KEYS.items()
