@@ -70,11 +70,10 @@ da:                                # sim_to_real_da: the models adapted to the t
   # and 1.0: 62.3 ± 5.4, 62.6 ± 6.1, 57.4 ± 13.0 %; none beats the unadapted 65.9 ± 4.2), checked
   # once on the fan end (docs/benchmark.md "DANN")
   dann_weight: 0.3
-  # dann_params: the DANN fits' own settings. The ensemble of five with mixup ("Training stabilisers"),
-  # chosen on the drive end by the rule written beforehand (68.9 ± 0.0 against the single network's
-  # 62.6 ± 6.1 %), checked once on the fan end (50.0 ± 2.7 against 59.2 ± 11.1 %: within the spread);
-  # docs/benchmark.md "DANN with the ensemble"
-  dann_params: {cnn_envelope: {mixup: 0.2, n_members: 5}}
+  # dann_params (the DANN fits' own settings): not set. The ensemble of five with mixup passed its
+  # decision rule (drive end 68.9 ± 0.0 against 62.6 ± 6.1 %), but with it the full run took 1810 s,
+  # above the 30-minute budget, for no gain over AdaBN on the same ensemble (docs/benchmark.md
+  # "DANN with the ensemble"): {cnn_envelope: {mixup: 0.2, n_members: 5}} turns it on
 ablation:                          # the primary target's corpus in each variant, 40 signals per class
   set: {sweep.0.samples: 40, sweep.1.samples: 40, sweep.2.samples: 40, sweep.3.samples: 40}
   variants: [rigid_dry, rigid_grease, flexible_dry, flexible_grease]
