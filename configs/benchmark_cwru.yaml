@@ -43,11 +43,17 @@ classifiers:                       # name: parameters (classify.models defaults 
 # --target-fs 12000 --part 0 0.5 --randomise`) and the same domain-randomised corpus
 # (configs/cwru_dr.yaml: every range and its reason is written there). The first target is
 # primary: the real-to-real splits, the noise, the uncalibrated comparison and the ablation run on it.
+# The CNNs train on the same corpus with a recorded background: the simulated bearing plus a
+# segment of the calibration's healthy record (its calibrated first half, the target's channel) in
+# place of the synthetic noise; the feature models keep the synthetic noise. Chosen on the drive
+# end (cnn_envelope 65.2 -> 83.0 %, feature models -5 points with it), kept after the fan-end check
+# (cnn_envelope 56.9 -> 75.4 %; docs/benchmark.md "A recorded background")
 targets:
   cwru_de:
     fault_end: DE
     channel: auto                  # DE of every record
     sim_to_real:
+      background_classifiers: &recorded [cnn_raw, cnn_envelope]
       config: cwru_dr.yaml
       calibration: cwru_dr_calibration_de.yaml
       set: {}
@@ -61,6 +67,7 @@ targets:
       calibration: cwru_dr_calibration_fe.yaml
       set: {bearing: 6203-2RS}
       uncalibrated: []
+      background_classifiers: *recorded
 da:                                # sim_to_real_da: the models adapted to the target's unlabelled windows
   classifiers: [tree, logistic, forest, svm, hybrid, mlp, cnn_raw, cnn_envelope]
   coral_classifiers: [cnn_envelope]   # sim_to_real_da_coral: deep CORAL on the unlabelled windows + AdaBN

@@ -172,6 +172,13 @@ class CorpusConfig(_Strict):
     uncalibrated_set: dict[str, Any] = Field(
         default_factory=dict, description="extra sweep overrides of the uncalibrated corpus (its size)"
     )
+    background_classifiers: list[str] = Field(
+        default_factory=list,
+        description="with a calibration: these classifiers train on the same corpus with the recorded "
+        "background of the calibration's healthy record (its calibrated part, the target's channel, "
+        "read from the benchmark's data root) in place of the synthetic noise, in every scenario of "
+        "their sim_to_real models",
+    )
 
 
 class AblationConfig(_Strict):
@@ -447,6 +454,15 @@ def load_benchmark_config(config) -> tuple[BenchmarkConfig, Path, str]:
             if n not in _TORCH_NAMES:
                 raise FrbdError(f"{source}: {where}: {n!r} is not a CNN ({', '.join(_TORCH_NAMES)})")
     corpora = [(f"targets.{k}.sim_to_real", t.sim_to_real) for k, t in targets_of(cfg).items()]
+    for where, corpus in corpora:
+        for n in corpus.background_classifiers:
+            if n not in CLASSIFIER_NAMES or n == "rules":
+                raise FrbdError(f"{source}: {where}.background_classifiers: {n!r} is not a trained classifier")
+        if corpus.background_classifiers and corpus.calibration is None:
+            raise FrbdError(
+                f"{source}: {where}.background_classifiers: the recorded background is the calibration's "
+                "record: give a calibration"
+            )
     for where, corpus in (*corpora, ("ablation", cfg.ablation)):
         for key in ("config", "calibration"):
             value = getattr(corpus, key)
@@ -858,7 +874,13 @@ def _set_items(values: Mapping[str, Any]) -> list[str]:
     return out
 
 
-def _corpus_spec(config_path: Path, calibration: Path | None, overrides: Mapping[str, Any], source: str):
+def _corpus_spec(
+    config_path: Path,
+    calibration: Path | None,
+    overrides: Mapping[str, Any],
+    source: str,
+    background: Mapping[str, Any] | None = None,
+):
     from frbd_data.datasets.config import apply_calibration, parse_config, read_yaml
 
     if not config_path.is_file():
@@ -868,6 +890,8 @@ def _corpus_spec(config_path: Path, calibration: Path | None, overrides: Mapping
         if not calibration.is_file():
             raise FrbdError(f"{source}: calibration fragment '{calibration}' does not exist")
         raw = apply_calibration(raw, calibration)
+    if background is not None:
+        raw = {**raw, "background": dict(background)}
     _, spec = parse_config(
         raw, source=str(config_path), overrides=_set_items(overrides), base_dir=config_path.parent
     )
@@ -1119,14 +1143,21 @@ class _Runner:
         return [aggregate_seeds(rows) for rows in self.seed_rows.values()]
 
     # -- corpora
-    def corpus(self, name: str, config: str, calibration: str | None, overrides: dict) -> Path:
+    def corpus(
+        self,
+        name: str,
+        config: str,
+        calibration: str | None,
+        overrides: dict,
+        background: Mapping[str, Any] | None = None,
+    ) -> Path:
         over = {**physics_overrides(self.cfg.physics), **overrides}
         if self.quick:
             over.update(self.cfg.quick.set)
         if self.cfg.physics != "v1":  # its own cache folder: a v1 corpus stays reusable
             name = f"{name}_{self.cfg.physics}"
         spec = _corpus_spec(
-            self.path(config), self.path(calibration) if calibration else None, over, self.source
+            self.path(config), self.path(calibration) if calibration else None, over, self.source, background
         )
         for other in self.corpora.values():  # the same corpus under another name: simulate once
             if other["config_sha256"] == spec.config_sha256:
@@ -1138,7 +1169,35 @@ class _Runner:
             spec, out, overwrite=self.overwrite, workers=self.cfg.workers, progress=self.progress
         )
         self.corpora[name] = {"name": name, "config": config, "calibration": calibration, "set": over, **info}
+        if spec.background is not None:
+            b = spec.background
+            self.corpora[name]["background"] = {
+                "file": Path(b.path).name, "sha256": b.sha256, "channel": b.channel, "part": list(b.part)
+            }
         return out
+
+    def calibration_background(self, tname: str, target: TargetConfig, root: Path) -> dict:
+        """The ``background`` section of a sweep that adds the calibration's healthy record: its
+        one source file, found in the benchmark's data ``root`` by name and checked by checksum,
+        the part it calibrated and the target's channel."""
+        from frbd_data.datasets.config import load_fragment
+
+        where = f"{self.source}: targets.{tname}.sim_to_real.background_classifiers"
+        frag = load_fragment(self.path(target.sim_to_real.calibration))
+        sources = [s for s in (frag.get("calibration") or {}).get("sources") or [] if s.get("file")]
+        if len(sources) != 1:
+            raise FrbdError(f"{where}: the calibration needs exactly one source file, it has {len(sources)}")
+        src = sources[0]
+        path = Path(root) / str(src["file"])
+        if not path.is_file():
+            raise FrbdError(f"{where}: the calibration's record '{src['file']}' is not in {root}")
+        part = src.get("part") or (frag.get("calibration") or {}).get("part") or [0.0, 1.0]
+        return {
+            "file": str(path),
+            "channel": target.channel,
+            "part": [float(v) for v in part],
+            **({"sha256": src["sha256"]} if src.get("sha256") else {}),
+        }
 
     def corpus_windows(self, path: Path) -> Windows:
         from classify.features.windowing import dataset_windows
@@ -1205,7 +1264,8 @@ def _sim_to_real_seed(
     run: _Runner,
     tname: str,
     seed: int,
-    path: Path,
+    corpus_path: Path,
+    background_path: Path | None = None,
     *,
     names: Sequence[str],
     real: Sequence[Recording],
@@ -1217,17 +1277,24 @@ def _sim_to_real_seed(
     models_dir: Path,
     first_seed: int,
     dann_names: Sequence[str] = (),
+    background_names: Sequence[str] = (),
 ) -> None:
     """The sim->real results of one target and seed: every classifier trained on the seed's corpus
-    at ``path``, scored on the target's recordings (and, with ``snrs``, on their noisy copies),
-    adapted (DA) and trained with deep CORAL or DANN where asked; the first seed's models are saved."""
+    at ``corpus_path`` (those of ``background_names`` on its twin with the recorded background at
+    ``background_path``), scored on the target's recordings (and, with ``snrs``, on their noisy
+    copies), adapted (DA) and trained with deep CORAL or DANN where asked; the first seed's models
+    are saved."""
     t0 = time.perf_counter()
     win, nseed = run.cfg.window_s, run.cfg.noise.seed
     noisy = {snr: [add_white_noise(r, snr, win, nseed) for r in real] for snr in snrs}
-    sim_w = run.corpus_windows(path)
+    synthetic_w = run.corpus_windows(corpus_path)
+    recorded_w = run.corpus_windows(background_path) if background_path is not None else None
     with run.bar(len(names), f"sim_to_real {tname} seed {seed}") as bar:
         for n in names:
             bar.set_postfix_str(n)
+            on_recorded = recorded_w is not None and n in background_names
+            sim_w = recorded_w if on_recorded else synthetic_w
+            path = background_path if on_recorded else corpus_path
             training = {"dataset": str(path), "window_s": run.cfg.window_s, "target": tname, "seed": seed}
             n_train = 0 if n == "rules" else len(sim_w)
             first = models_dir if seed == first_seed else None
@@ -1285,7 +1352,7 @@ def _sim_to_real_seed(
                     test_s=ev.wall_time_s,
                 )
             bar.update()
-    del sim_w
+    del synthetic_w, recorded_w
     run.timings[f"sim_to_real_{tname}_s{seed}"] = time.perf_counter() - t0
 
 
@@ -1619,13 +1686,32 @@ def _execute(
             noisy = {
                 snr: [add_white_noise(r, snr, cfg.window_s, cfg.noise.seed) for r in real] for snr in snrs
             }
-        paths = {}
+        paths, bg_paths = {}, {}
+        bg_names = [n for n in s2r.background_classifiers if n in names]
+        bg = run.calibration_background(tname, t, root) if bg_names else None
         for seed in seeds:  # every seed's corpus first (parallel simulation), then the training
             t0 = time.perf_counter()
             paths[seed] = run.corpus(
                 f"sim_to_real_{tname}_s{seed}", s2r.config, s2r.calibration, {**s2r.set, "seed": seed}
             )
             run.timings[f"simulate_sim_to_real_{tname}_s{seed}"] = time.perf_counter() - t0
+            if bg is not None:  # the same corpus with the recorded background
+                t0 = time.perf_counter()
+                bg_paths[seed] = run.corpus(
+                    f"sim_to_real_{tname}_background_s{seed}",
+                    s2r.config,
+                    s2r.calibration,
+                    {**s2r.set, "seed": seed},
+                    background=bg,
+                )
+                run.timings[f"simulate_sim_to_real_{tname}_background_s{seed}"] = time.perf_counter() - t0
+        if bg is not None:
+            run.notes.append(
+                f"{tname}: {', '.join(bg_names)} trained on the corpus with the recorded background (the "
+                f"part {bg['part'][0]:g}-{bg['part'][1]:g} of {Path(bg['file']).name}, the calibration's "
+                "healthy record, at a random offset and polarity per signal, in place of the synthetic "
+                "noise), the other classifiers on the synthetic one; no tested sample is in it."
+            )
         if "rules" in names:  # the rules learn nothing: decided once, here, for every seed
             run.evaluate("rules", real)
             rules_noisy = {snr: run.evaluate("rules", recs, clean=False) for snr, recs in noisy.items()}
@@ -1633,8 +1719,10 @@ def _execute(
             rules_noisy = {}
         ctx = dict(names=names, real=real, real_w=real_w, snrs=list(noisy), rules_noisy=rules_noisy)
         ctx.update(da_names=da_names, coral_names=coral_names, models_dir=models_dir, first_seed=seeds[0])
-        ctx.update(dann_names=dann_names)
-        _map_seeds(run, _sim_to_real_seed, [(tname, seed, paths[seed]) for seed in seeds], ctx)
+        ctx.update(dann_names=dann_names, background_names=bg_names)
+        _map_seeds(
+            run, _sim_to_real_seed, [(tname, seed, paths[seed], bg_paths.get(seed)) for seed in seeds], ctx
+        )
     del noisy
 
     def with_whole_normal(tname: str) -> tuple[list[Recording], Windows]:

@@ -34,6 +34,22 @@ axes to vary and how to sample them::
           base_viscosity_pa_s: {low: 0.005, high: 0.05, scale: log}   # ... or log-uniformly
           angle_deg: {choices: [0, 90, 180]}                # sampled from a list
 
+A recorded background (optional) replaces the sensor's synthetic Gaussian noise by a healthy
+recording of the machine (:func:`frbd_data.physics.simulator.recorded_noise`: a random offset and
+polarity per signal, the sensor's randomised tilt and ripple, scaled to ``noise_std_m_s2``)::
+
+    background:
+      file: ../data/healthy.mat  # any recording frbd reads (CWRU/MFPT .mat, CSV, NPY, WAV, Parquet),
+                                 # relative to this file
+      channel: DE                # CWRU channel or generic column (auto: the only one)
+      part: [0.0, 0.5]           # the part of it used, fractions of its length
+      fs_hz: null                # sampling rate of a generic file (CSV, NPY); unit: its unit (g)
+      sha256: null               # the file's checksum: checked when given, filled in otherwise
+
+The recording is converted to m/s^2, cut to ``part``, resampled to ``fs_hz`` and its mean removed.
+Its checksum, channel and part enter ``config_sha256``; its path does not, so a corpus does not
+change with where the file lies.
+
 An axis is named by a dotted path into the sections (``operating.speed_rpm``,
 ``model.lubricant.grease_film_factor``, ``sensor.resonances_hz.0``) or by a field name that is
 unique across them (``speed_rpm``, ``grease_film_factor``; ``angle_deg`` is the defect's, the
@@ -56,6 +72,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import difflib
+import functools
 import hashlib
 import json
 import math
@@ -315,6 +332,74 @@ class BlockConfig(_Strict):
     _lists = field_validator("axes", mode="before")(_lists_to_values)
 
 
+class BackgroundConfig(_Strict):
+    """A recorded background (see the module docstring)."""
+
+    file: str
+    channel: str = "auto"
+    part: tuple[float, float] = (0.0, 1.0)
+    fs_hz: float | None = Field(None, gt=0)
+    unit: str | None = None
+    sha256: str | None = Field(None, pattern=r"^[0-9a-f]{64}$")
+
+
+@dataclass(frozen=True)
+class BackgroundSpec:
+    """A validated recorded background: the resolved file and how it is read."""
+
+    path: str
+    sha256: str
+    channel: str = "auto"
+    part: tuple[float, float] = (0.0, 1.0)
+    fs_hz: float | None = None
+    unit: str | None = None
+
+    def signal(self, fs_hz: float):
+        """The background at ``fs_hz`` in m/s^2, mean removed (read once per process)."""
+        return _background_signal(self, float(fs_hz))
+
+
+@functools.lru_cache(maxsize=4)
+def _background_signal(bg: BackgroundSpec, fs_hz: float):
+    import dataclasses as _dc
+
+    import numpy as np
+
+    from frbd_data.recordings.loaders import dataset_of, load_recording
+
+    if file_sha256(bg.path) != bg.sha256:
+        raise FrbdError(f"background '{bg.path}' changed since the config was built (sha256 differs)")
+    # a generic file needs a shaft speed and a bearing for its metadata only: the samples are used
+    generic = {"speed_rpm": 1.0, "bearing": "6205-2RS"} if dataset_of(Path(bg.path)) == "generic" else {}
+    rec = load_recording(bg.path, channel=bg.channel, fs_hz=bg.fs_hz, unit=bg.unit, **generic)
+    if rec.unit not in ("g", "m/s^2"):
+        raise FrbdError(f"background '{Path(bg.path).name}': unit {rec.unit!r} is not an acceleration (g or m/s^2)")
+    rec = rec.in_unit("m/s^2")
+    n = len(rec.signal)
+    a, b = int(round(bg.part[0] * n)), int(round(bg.part[1] * n))
+    rec = _dc.replace(rec, signal=np.asarray(rec.signal)[a:b])
+    if rec.fs_hz != fs_hz:
+        rec = rec.resample(fs_hz)
+    x = np.asarray(rec.signal, dtype=np.float64)
+    if len(x) < int(fs_hz / 4):
+        raise FrbdError(
+            f"background '{Path(bg.path).name}': {len(x)} samples of part {list(bg.part)} at {fs_hz:g} Hz "
+            "are too short (>= 0.25 s)"
+        )
+    x = x - float(np.mean(x))
+    x.setflags(write=False)
+    return x
+
+
+def file_sha256(path) -> str:
+    """SHA-256 of a file's bytes."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
 class SweepConfig(_Strict):
     """A whole sweep config (see the module docstring for the YAML)."""
 
@@ -334,6 +419,7 @@ class SweepConfig(_Strict):
     model: ModelConfig = Field(default_factory=ModelConfig)
     rig: RigConfig = Field(default_factory=RigConfig)
     sensor: SensorConfig = Field(default_factory=SensorConfig)
+    background: BackgroundConfig | None = None
     axes: dict[str, AxisValue] = Field(default_factory=dict)
     sweep: list[BlockConfig] = Field(min_length=1)
 
@@ -444,6 +530,7 @@ class SweepSpec:
     config: Mapping = field(compare=False, repr=False)  # canonical JSON form of the config
     source: str = field(default="config", compare=False)
     _sections: Mapping = field(default=None, compare=False, repr=False)
+    background: BackgroundSpec | None = None
 
     @property
     def n_samples(self) -> int:
@@ -770,8 +857,11 @@ def _bearing_identity(b: Bearing) -> dict:
 
 
 def config_sha256(config: Mapping, bearing: Bearing) -> str:
-    """SHA-256 of the canonical config (without ``description``) and the bearing's geometry."""
+    """SHA-256 of the canonical config (without ``description`` and the background's path: its
+    checksum stands for it) and the bearing's geometry."""
     material = {k: v for k, v in config.items() if k != "description"}
+    if isinstance(material.get("background"), Mapping):
+        material["background"] = {k: v for k, v in material["background"].items() if k != "file"}
     text = json.dumps({"config": material, "bearing": _bearing_identity(bearing)}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -830,6 +920,10 @@ def _build(cfg: SweepConfig, *, bearing=None, source="config", base_dir=None) ->
         problems.append((("segment_s",), f"segment_s {cfg.segment_s:g} s is longer than duration_s"))
     if cfg.duration_s * cfg.fs_hz < 16:
         problems.append((("duration_s",), "duration_s x fs_hz gives fewer than 16 samples"))
+    background = None
+    if cfg.background is not None:
+        background, p = _background_spec(cfg.background, base_dir, cfg.fs_hz)
+        problems += p
     sections = {k: getattr(cfg, k).model_dump() for k in SECTIONS}
     base = None
     if bearing is not None:
@@ -844,6 +938,10 @@ def _build(cfg: SweepConfig, *, bearing=None, source="config", base_dir=None) ->
         for k, v in fields.items():
             if canonical[sec].get(k) == v:
                 del canonical[sec][k]
+    if background is None:
+        del canonical["background"]  # a config without one keeps its hash
+    else:
+        canonical["background"].update(file=background.path, sha256=background.sha256)
     sha = config_sha256(canonical, bearing)
     n_seg_samples = (
         int(round(cfg.duration_s * cfg.fs_hz))
@@ -871,7 +969,29 @@ def _build(cfg: SweepConfig, *, bearing=None, source="config", base_dir=None) ->
         config=types.MappingProxyType(canonical),
         source=source,
         _sections=types.MappingProxyType(sections),
+        background=background,
     )
+
+
+def _background_spec(bc: BackgroundConfig, base_dir, fs_hz: float) -> tuple[BackgroundSpec | None, list[Problem]]:
+    """The resolved background file, checked (exists, checksum, part, readable at the corpus rate)."""
+    p = Path(bc.file).expanduser()
+    if not p.is_absolute() and base_dir is not None and (Path(base_dir) / p).exists():
+        p = Path(base_dir) / p
+    if not p.is_file():
+        return None, [(("background", "file"), f"recording '{bc.file}' does not exist")]
+    a, b = bc.part
+    if not (0.0 <= a < b <= 1.0):
+        return None, [(("background", "part"), f"(start, end) fractions with 0 <= start < end <= 1, got {[a, b]}")]
+    sha = file_sha256(p)
+    if bc.sha256 is not None and bc.sha256 != sha:
+        return None, [(("background", "sha256"), f"'{p.name}' has sha256 {sha[:12]}..., not {bc.sha256[:12]}...")]
+    spec = BackgroundSpec(str(p.resolve()), sha, bc.channel, (float(a), float(b)), bc.fs_hz, bc.unit)
+    try:
+        spec.signal(fs_hz)
+    except (FrbdError, UnknownNameError) as exc:
+        return None, [(("background",), str(exc))]
+    return spec, []
 
 
 def _section_of(message: str) -> str:

@@ -442,6 +442,7 @@ def simulate_part(payload: str, out: str, part: int, fail_fast: bool = False) ->
     if not chunk:
         raise FrbdError(f"part {part} is beyond the sweep's {len(sims)} simulations")
     rows, signals, failed = [], [], []
+    background = None if spec.background is None else spec.background.signal(spec.fs_hz)
     for sim in chunk:
         c = sim.case
         try:
@@ -455,6 +456,7 @@ def simulate_part(payload: str, out: str, part: int, fail_fast: bool = False) ->
                 sim.seed,
                 rig=c.rig,
                 sensor=c.sensor,
+                background=background,
             )
             r, s = signal_rows(spec, sim, result, len(sims))
         except Exception as exc:  # noqa: BLE001 - one case never stops a sweep (recorded with its type)

@@ -588,6 +588,35 @@ def _noise(rng, sensor: Sensor, n: int, fs_hz: float) -> np.ndarray:
     return shaped * (sensor.noise_std_m_s2 / rms) if rms > 0 else shaped
 
 
+def recorded_noise(rng, sensor: Sensor, n: int, fs_hz: float, background) -> np.ndarray:
+    """``n`` samples of a recorded background in place of :func:`_noise`'s Gaussian noise: the
+    recording from a random offset (wrapping round to its start when shorter than ``n``), with a
+    random polarity, the sensor's randomised tilt and ripple applied to its spectrum, mean removed
+    and scaled to RMS ``noise_std_m_s2``. The draws come from ``rng`` (the offset, then the sign),
+    so the same seed gives the same bits.
+
+    Raises
+    ------
+    FrbdError
+        ``background`` is not a 1-D finite array of at least 2 samples with some variation.
+    """
+    bg = np.asarray(background, dtype=np.float64)
+    if bg.ndim != 1 or bg.shape[0] < 2:
+        raise FrbdError(f"background must be a 1-D array of at least 2 samples, got shape {bg.shape}")
+    if not np.all(np.isfinite(bg)):
+        raise FrbdError("background has NaN or infinite samples")
+    off = int(rng.integers(0, bg.shape[0]))
+    x = bg[(off + np.arange(n)) % bg.shape[0]] * (1.0 if rng.random() < 0.5 else -1.0)
+    if sensor.noise_tilt_db_per_octave or sensor.noise_ripple_db:
+        f = np.fft.rfftfreq(n, 1.0 / fs_hz)
+        x = np.fft.irfft(np.fft.rfft(x) * 10.0 ** (noise_shape_perturbation_db(sensor, f) / 20.0), n)
+    x = x - x.mean()
+    rms = float(np.sqrt(np.mean(x**2)))
+    if not rms > 0:
+        raise FrbdError("background is constant: it has no vibration to add")
+    return x * (sensor.noise_std_m_s2 / rms)
+
+
 def _apply_transfer(signal, sections):
     """The sum of the sections' responses to ``signal`` (0.0 + the first one, as a sum from zeros)."""
     if not sections:
@@ -1020,6 +1049,7 @@ def simulate(
     rig: Rig | None = None,
     sensor: Sensor | None = None,
     outputs: bool = False,
+    background: np.ndarray | None = None,
 ) -> SimulationResult:
     """Simulate the vibration of a ball bearing.
 
@@ -1035,6 +1065,10 @@ def simulate(
     rig, sensor : surroundings and accelerometer
     outputs : also return ball loads, cage speed, shaft displacement (at ``fs_hz``, sampled) and
         the film-thickness profile
+    background : 1-D array, optional
+        A recorded background at ``fs_hz`` in m/s^2 (a healthy recording of the machine: its
+        shaft lines, tones and bursts, which Gaussian noise does not have) used instead of the
+        sensor's synthetic noise; see :func:`recorded_noise`. ``noise_std_m_s2`` 0 adds none.
 
     Returns
     -------
@@ -1207,7 +1241,10 @@ def simulate(
     if sensor.gain != 1.0:
         sig = sig * sensor.gain
     if sensor.noise_std_m_s2 > 0:
-        sig = sig + _noise(rng_noise, sensor, sig.shape[0], fs_hz)
+        if background is None:
+            sig = sig + _noise(rng_noise, sensor, sig.shape[0], fs_hz)
+        else:
+            sig = sig + recorded_noise(rng_noise, sensor, sig.shape[0], fs_hz, background)
     if sensor.unit == "g":
         sig = sig / G
     freqs = b.frequencies(op.speed_rpm)
