@@ -120,3 +120,4 @@ quick:                             # --quick: what changes (must finish in < 60 
   split_classifiers: [rules, tree, logistic, forest, svm, mlp]   # the CNNs' real splits only in the full run
   split_targets: [cwru_de]         # the fan end's fault-size split only in the full run (time; a test runs it)
   dann_classifiers: []             # no sim_to_real_da_dann (time; a test runs it on the quick corpora)
+  background_classifiers: []       # no recorded-background corpora (time; a test runs them on the quick records)

@@ -47,8 +47,13 @@ def test_recorded_noise_matches_the_slow_reference(n):
     hz = (0.0, 1000.0, 6000.0)
     for sensor in (
         Sensor(noise_std_m_s2=0.7),
-        Sensor(noise_std_m_s2=0.7, noise_shape_hz=hz, noise_shape_db=(0, -3, -6), noise_tilt_db_per_octave=1.5,
-               noise_ripple_db=(1.0, -2.0, 0.5)),
+        Sensor(
+            noise_std_m_s2=0.7,
+            noise_shape_hz=hz,
+            noise_shape_db=(0, -3, -6),
+            noise_tilt_db_per_octave=1.5,
+            noise_ripple_db=(1.0, -2.0, 0.5),
+        ),
     ):
         got = recorded_noise(np.random.default_rng(5), sensor, n, FS, bg)
         want = _reference(np.random.default_rng(5), sensor, n, bg)

@@ -428,6 +428,62 @@ def _config_on_quick_corpora(out: Path) -> dict:
 
 
 @needs_quick
+def test_recorded_background_corpus_on_the_quick_records(quick, tmp_path):
+    """targets.<t>.sim_to_real.background_classifiers (skipped by --quick itself, for its time):
+    the named classifiers train on a twin of the quick corpus whose noise is the calibration's
+    healthy record (its calibrated first half, found in the data root and checked by checksum),
+    the others on the cached synthetic corpus; the corpus, the note and the model file say so."""
+    from classify.models.classifiers import load_classifier
+    from frbd_data.datasets.config import load_fragment
+
+    out, res, _ = quick
+    data = _config_on_quick_corpora(out)
+    t = data["targets"]["cwru_de"]
+    t["sim_to_real"]["background_classifiers"] = ["tree"]
+    data.update(
+        classifiers={"tree": {}, "logistic": {}},
+        targets={"cwru_de": t},
+        da={"classifiers": ["tree"], "coral_classifiers": [], "dann_classifiers": []},
+        ablation={"enabled": False},
+        splits={k: {"enabled": False} for k in ("fault_size", "load", "recording")},
+        noise={"enabled": False},
+    )
+    data["quick"]["background_classifiers"] = None
+    data["quick"].pop("target_records")
+    p = tmp_path / "bg.yaml"
+    p.write_text(yaml.safe_dump(data))
+    code, _, err = run(["benchmark", p, "--report", tmp_path / "r", "--quick", "--json"])
+    assert code == 0, err
+    got = json.loads((tmp_path / "r" / "results.json").read_text())
+    source = load_fragment(REPO / "configs" / "cwru_dr_calibration_de.yaml")["calibration"]["sources"][0]
+    for seed in QUICK_SEEDS:
+        plain = got["corpora"][f"sim_to_real_cwru_de_s{seed}"]
+        recorded = got["corpora"][f"sim_to_real_cwru_de_background_s{seed}"]
+        assert "background" not in plain
+        assert recorded["background"] == {
+            "file": source["file"],
+            "sha256": source["sha256"],
+            "channel": "auto",
+            "part": source["part"],
+        }
+        assert recorded["config_sha256"] != plain["config_sha256"]
+        # the synthetic corpus is the quick run's own (reused from its cache)
+        assert plain["config_sha256"] == res["corpora"][f"sim_to_real_cwru_de_s{seed}"]["config_sha256"]
+    trees = load_classifier(tmp_path / "r" / "models" / "sim_to_real_cwru_de_tree.skops")
+    logistic = load_classifier(tmp_path / "r" / "models" / "sim_to_real_cwru_de_logistic.skops")
+    assert trees.training_["dataset"].endswith(f"sim_to_real_cwru_de_background_s{QUICK_SEEDS[0]}")
+    assert logistic.training_["dataset"].endswith(f"sim_to_real_cwru_de_s{QUICK_SEEDS[0]}")
+    assert any("tree trained on the corpus with the recorded background" in n for n in got["notes"])
+    assert {(r["scenario"], r["classifier"]) for r in got["results"]} >= {
+        ("sim_to_real", "tree"),
+        ("sim_to_real_da", "tree"),
+        ("sim_to_real", "logistic"),
+    }
+    # the quick run itself has no recorded-background corpus (quick.background_classifiers: [])
+    assert not [k for k in res["corpora"] if "background" in k]
+
+
+@needs_quick
 def test_dann_scenario_on_the_quick_corpora(quick, tmp_path):
     """sim_to_real_da_dann (skipped by --quick itself, for its time): the config's cnn_envelope on the
     quick run's cached corpora (drive end only), trained with DANN on the target's unlabelled

@@ -294,6 +294,11 @@ class QuickConfig(_Strict):
     dann_classifiers: list[str] | None = Field(
         None, description="CNNs of sim_to_real_da_dann under --quick (null: da.dann_classifiers; [] skips it)"
     )
+    background_classifiers: list[str] | None = Field(
+        None,
+        description="classifiers trained on the recorded background under --quick (null: the targets' "
+        "background_classifiers; [] skips those corpora)",
+    )
 
 
 class BenchmarkConfig(_Strict):
@@ -457,7 +462,9 @@ def load_benchmark_config(config) -> tuple[BenchmarkConfig, Path, str]:
     for where, corpus in corpora:
         for n in corpus.background_classifiers:
             if n not in CLASSIFIER_NAMES or n == "rules":
-                raise FrbdError(f"{source}: {where}.background_classifiers: {n!r} is not a trained classifier")
+                raise FrbdError(
+                    f"{source}: {where}.background_classifiers: {n!r} is not a trained classifier"
+                )
         if corpus.background_classifiers and corpus.calibration is None:
             raise FrbdError(
                 f"{source}: {where}.background_classifiers: the recorded background is the calibration's "
@@ -1172,7 +1179,10 @@ class _Runner:
         if spec.background is not None:
             b = spec.background
             self.corpora[name]["background"] = {
-                "file": Path(b.path).name, "sha256": b.sha256, "channel": b.channel, "part": list(b.part)
+                "file": Path(b.path).name,
+                "sha256": b.sha256,
+                "channel": b.channel,
+                "part": list(b.part),
             }
         return out
 
@@ -1687,7 +1697,8 @@ def _execute(
                 snr: [add_white_noise(r, snr, cfg.window_s, cfg.noise.seed) for r in real] for snr in snrs
             }
         paths, bg_paths = {}, {}
-        bg_names = [n for n in s2r.background_classifiers if n in names]
+        bg_pool = cfg.quick.background_classifiers if quick else None
+        bg_names = [n for n in s2r.background_classifiers if n in names and (bg_pool is None or n in bg_pool)]
         bg = run.calibration_background(tname, t, root) if bg_names else None
         for seed in seeds:  # every seed's corpus first (parallel simulation), then the training
             t0 = time.perf_counter()

@@ -373,7 +373,9 @@ def _background_signal(bg: BackgroundSpec, fs_hz: float):
     generic = {"speed_rpm": 1.0, "bearing": "6205-2RS"} if dataset_of(Path(bg.path)) == "generic" else {}
     rec = load_recording(bg.path, channel=bg.channel, fs_hz=bg.fs_hz, unit=bg.unit, **generic)
     if rec.unit not in ("g", "m/s^2"):
-        raise FrbdError(f"background '{Path(bg.path).name}': unit {rec.unit!r} is not an acceleration (g or m/s^2)")
+        raise FrbdError(
+            f"background '{Path(bg.path).name}': unit {rec.unit!r} is not an acceleration (g or m/s^2)"
+        )
     rec = rec.in_unit("m/s^2")
     n = len(rec.signal)
     a, b = int(round(bg.part[0] * n)), int(round(bg.part[1] * n))
@@ -973,7 +975,9 @@ def _build(cfg: SweepConfig, *, bearing=None, source="config", base_dir=None) ->
     )
 
 
-def _background_spec(bc: BackgroundConfig, base_dir, fs_hz: float) -> tuple[BackgroundSpec | None, list[Problem]]:
+def _background_spec(
+    bc: BackgroundConfig, base_dir, fs_hz: float
+) -> tuple[BackgroundSpec | None, list[Problem]]:
     """The resolved background file, checked (exists, checksum, part, readable at the corpus rate)."""
     p = Path(bc.file).expanduser()
     if not p.is_absolute() and base_dir is not None and (Path(base_dir) / p).exists():
@@ -982,10 +986,14 @@ def _background_spec(bc: BackgroundConfig, base_dir, fs_hz: float) -> tuple[Back
         return None, [(("background", "file"), f"recording '{bc.file}' does not exist")]
     a, b = bc.part
     if not (0.0 <= a < b <= 1.0):
-        return None, [(("background", "part"), f"(start, end) fractions with 0 <= start < end <= 1, got {[a, b]}")]
+        return None, [
+            (("background", "part"), f"(start, end) fractions with 0 <= start < end <= 1, got {[a, b]}")
+        ]
     sha = file_sha256(p)
     if bc.sha256 is not None and bc.sha256 != sha:
-        return None, [(("background", "sha256"), f"'{p.name}' has sha256 {sha[:12]}..., not {bc.sha256[:12]}...")]
+        return None, [
+            (("background", "sha256"), f"'{p.name}' has sha256 {sha[:12]}..., not {bc.sha256[:12]}...")
+        ]
     spec = BackgroundSpec(str(p.resolve()), sha, bc.channel, (float(a), float(b)), bc.fs_hz, bc.unit)
     try:
         spec.signal(fs_hz)
