@@ -432,7 +432,8 @@ def test_recorded_background_corpus_on_the_quick_records(quick, tmp_path):
     """targets.<t>.sim_to_real.background_classifiers (skipped by --quick itself, for its time):
     the named classifiers train on a twin of the quick corpus whose noise is the calibration's
     healthy record (its calibrated first half, found in the data root and checked by checksum),
-    the others on the cached synthetic corpus; the corpus, the note and the model file say so."""
+    the others on the cached synthetic corpus; the corpus, the note and the model file say so.
+    And a soft vote of the two (``votes``), scored in sim_to_real without a model file."""
     from classify.models.classifiers import load_classifier
     from frbd_data.datasets.config import load_fragment
 
@@ -442,6 +443,7 @@ def test_recorded_background_corpus_on_the_quick_records(quick, tmp_path):
     t["sim_to_real"]["background_classifiers"] = ["tree"]
     data.update(
         classifiers={"tree": {}, "logistic": {}},
+        votes={"tree+logistic": ["tree", "logistic"]},
         targets={"cwru_de": t},
         da={"classifiers": ["tree"], "coral_classifiers": [], "dann_classifiers": []},
         ablation={"enabled": False},
@@ -479,6 +481,11 @@ def test_recorded_background_corpus_on_the_quick_records(quick, tmp_path):
         ("sim_to_real_da", "tree"),
         ("sim_to_real", "logistic"),
     }
+    # the soft vote of the two (each seed's own models, nothing saved for it)
+    (vote,) = [r for r in got["results"] if r["classifier"] == "tree+logistic"]
+    assert vote["scenario"] == "sim_to_real" and len(vote["accuracy_per_seed"]) == len(QUICK_SEEDS)
+    assert not list((tmp_path / "r" / "models").glob("*tree+logistic*"))
+    assert any("soft vote of tree, logistic" in n for n in got["notes"])
     # the quick run itself has no recorded-background corpus (quick.background_classifiers: [])
     assert not [k for k in res["corpora"] if "background" in k]
 
@@ -757,6 +764,21 @@ def test_bad_classifier_and_values_are_one_line(tmp_path):
     assert_one_line_error(["benchmark", tmp_path / "none.yaml", "--report", tmp_path / "r"], "does not exist")
     p = write_config(tmp_path)
     assert_one_line_error(["benchmark", p, "--report", tmp_path / "r", "--classifiers", "rulez"], "rules")
+    for votes, message in (
+        ({"forest": ["forest", "tree"]}, "votes: 'forest' must be a new name"),
+        ({"v": ["forest", "forest"]}, "votes.v: a soft vote needs at least 2 different classifiers"),
+        ({"v": ["forest", "rules"]}, "votes.v: 'rules' is not a trained classifier"),
+        ({"v": ["forest", "forrest"]}, "votes.v: 'forrest' is not a trained classifier"),
+    ):
+        p = write_config(tmp_path, votes=votes)
+        assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], message)
+    t = yaml.safe_load(CONFIG.read_text())["targets"]
+    t["cwru_de"]["sim_to_real"]["background_classifiers"] = ["rules"]
+    p = write_config(tmp_path, targets=t)
+    assert_one_line_error(
+        ["benchmark", p, "--report", tmp_path / "r"],
+        "targets.cwru_de.sim_to_real.background_classifiers: 'rules' is not a trained classifier",
+    )
 
 
 def test_missing_calibration_fragment_is_one_line(tmp_path):

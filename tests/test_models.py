@@ -433,3 +433,45 @@ def test_hybrid_features_and_bad_settings(windows, tmp_path):
         make_model("hybrid", combine="vote")
     with pytest.raises(FrbdError, match="evidence must be"):
         make_model("hybrid", evidence="file")
+
+
+# ---- soft voting ---------------------------------------------------------------------------------
+def test_soft_vote_is_the_mean_of_its_members_probabilities(fitted, windows):
+    from classify.models.classifiers import SoftVote
+
+    forest, tree, svm = fitted["forest"], fitted["tree"], fitted["svm"]
+    vote = SoftVote([forest, tree, svm])
+    p = vote.predict_proba(windows)
+    want = (forest.predict_proba(windows) + tree.predict_proba(windows) + svm.predict_proba(windows)) / 3
+    assert list(vote.classes_) == list(forest.classes_)  # all three know the four classes
+    np.testing.assert_allclose(p, want, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(p.sum(axis=1), 1.0)
+    assert list(vote.predict(windows)) == list(np.asarray(vote.classes_)[np.argmax(want, axis=1)])
+    assert "soft vote of 3 models" in vote.explain() and "[3]" in vote.explain()
+    # a member that knows fewer classes counts 0 for the others
+    few = make_model("tree").fit(windows, np.where(windows.y == "rolling_element", "inner", windows.y))
+    half = SoftVote([few, tree]).predict_proba(windows)
+    col = list(tree.classes_)
+    np.testing.assert_allclose(
+        half[:, col.index("rolling_element")],
+        tree.predict_proba(windows)[:, col.index("rolling_element")] / 2,
+    )
+
+
+def test_soft_vote_errors(fitted, windows):
+    from classify.models.classifiers import SoftVote
+
+    with pytest.raises(FrbdError, match="at least 2"):
+        SoftVote([fitted["forest"]])
+    with pytest.raises(FrbdError, match="trained models, got str"):
+        SoftVote([fitted["forest"], "rules"])
+    with pytest.raises(FrbdError, match="trained models, got TreeModel"):
+        SoftVote([fitted["forest"], make_model("tree")])
+    adapted = fitted["forest"].adapted(windows)
+    with pytest.raises(FrbdError, match="adapted to target windows cannot vote"):
+        SoftVote([fitted["tree"], adapted])
+    vote = SoftVote([fitted["forest"], fitted["tree"]])
+    with pytest.raises(FrbdError, match="not trained"):
+        vote.fit(windows)
+    with pytest.raises(FrbdError, match="not saved"):
+        save_model(vote, Path("never.skops"))

@@ -56,6 +56,7 @@ import importlib
 import json
 import math
 import os
+import re
 import time
 import zlib
 from collections.abc import Iterable, Iterator, Mapping, Sequence
@@ -67,7 +68,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from classify.evaluation.evaluate import Evaluation, RecordingFailure, evaluate_recordings, per_class_scores
-from classify.models.classifiers import CLASSIFIER_NAMES
+from classify.models.classifiers import CLASSIFIER_NAMES, SoftVote
 from frbd_data.errors import FrbdError, UnknownNameError
 from frbd_data.recordings.loaders import (
     BATCH_ERRORS,
@@ -320,6 +321,11 @@ class BenchmarkConfig(_Strict):
         None, description="part of every normal record that is tested, fractions of its length"
     )
     classifiers: dict[str, dict[str, Any]] = Field(default_factory=lambda: {n: {} for n in CLASSIFIER_NAMES})
+    votes: dict[str, list[str]] = Field(
+        default_factory=dict,
+        description="soft votes in sim_to_real, name -> trained classifiers of `classifiers` (>= 2): "
+        "the mean of the seed's own models' window probabilities, equal weights",
+    )
     sim_to_real: CorpusConfig | None = None
     targets: dict[str, TargetConfig] | None = None
     da: DAConfig = Field(default_factory=DAConfig)
@@ -411,6 +417,14 @@ def load_benchmark_config(config) -> tuple[BenchmarkConfig, Path, str]:
         for n in names:
             if n not in CLASSIFIER_NAMES:
                 raise FrbdError(f"{source}: {where}: {UnknownNameError('classifier', n, CLASSIFIER_NAMES)}")
+    for v, members in cfg.votes.items():
+        if v in CLASSIFIER_NAMES or not re.fullmatch(r"[A-Za-z0-9_+.-]+", v):
+            raise FrbdError(f"{source}: votes: {v!r} must be a new name (letters, digits, _ + . -)")
+        if len(set(members)) < 2:
+            raise FrbdError(f"{source}: votes.{v}: a soft vote needs at least 2 different classifiers")
+        for n in members:
+            if n == "rules" or n not in cfg.classifiers:
+                raise FrbdError(f"{source}: votes.{v}: {n!r} is not a trained classifier of `classifiers`")
     for n in cfg.ablation.classifiers:
         if n == "rules" or n in _TORCH_NAMES:
             raise FrbdError(f"{source}: ablation.classifiers: {n!r} is not a model on the physics features")
@@ -1299,6 +1313,7 @@ def _sim_to_real_seed(
     noisy = {snr: [add_white_noise(r, snr, win, nseed) for r in real] for snr in snrs}
     synthetic_w = run.corpus_windows(corpus_path)
     recorded_w = run.corpus_windows(background_path) if background_path is not None else None
+    fitted: dict[str, tuple] = {}  # the seed's sim_to_real models, for the votes
     with run.bar(len(names), f"sim_to_real {tname} seed {seed}") as bar:
         for n in names:
             bar.set_postfix_str(n)
@@ -1312,6 +1327,8 @@ def _sim_to_real_seed(
             t1 = time.perf_counter()
             clf: Any = "rules" if n == "rules" else run.make(n, seed).fit(sim_w)
             fit_s = time.perf_counter() - t1 if n != "rules" else 0.0
+            if n != "rules":
+                fitted[n] = (clf, fit_s, n_train)
             _score_sim_model(*ctx, "sim_to_real", clf, fit_s)
             if n in da_names:
                 t1 = time.perf_counter()
@@ -1363,6 +1380,15 @@ def _sim_to_real_seed(
                 )
             bar.update()
     del synthetic_w, recorded_w
+    for vname, members in run.cfg.votes.items():  # evaluated only: the members are the models above
+        if all(m in fitted for m in members):
+            vote = SoftVote([fitted[m][0] for m in members])
+            fit_s = sum(fitted[m][1] for m in members)
+            training = {"members": list(members), "target": tname, "seed": seed}
+            n_train = max(fitted[m][2] for m in members)
+            _score_sim_model(
+                run, vname, real, tname, seed, None, training, n_train, "sim_to_real", vote, fit_s
+            )
     run.timings[f"sim_to_real_{tname}_s{seed}"] = time.perf_counter() - t0
 
 
@@ -1685,6 +1711,13 @@ def _execute(
             "the tested recordings was seen, without its label, during training), then AdaBN on them; no "
             "test label is used" + (f"; its own settings (da.dann_params): {own}." if own else ".")
         )
+    for vname, members in cfg.votes.items():
+        if all(m in names for m in members):
+            run.notes.append(
+                f"sim_to_real {vname}: the soft vote of {', '.join(members)} (the mean of the window "
+                "probabilities of each seed's own sim_to_real models, equal weights; nothing is fitted "
+                "for it and it has no model file: its members' are in models/)."
+            )
     snrs = cfg.quick.snr_db if quick and cfg.quick.snr_db is not None else cfg.noise.snr_db
 
     # sim -> real, per target and seed (noise on the primary target's models)
@@ -2095,6 +2128,7 @@ def plot_summary(out: Mapping, path: Path) -> Path:
     res = out["results"]
     scen = list(dict.fromkeys(_row_label(r) for r in res))
     clfs = [c for c in CLASSIFIER_NAMES if any(r["classifier"] == c for r in res)]
+    clfs += list(dict.fromkeys(r["classifier"] for r in res if r["classifier"] not in clfs))  # votes
     acc = np.full((len(scen), len(clfs)), np.nan)
     for r in res:
         if r.get("accuracy") is not None:

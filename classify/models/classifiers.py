@@ -38,7 +38,7 @@ from __future__ import annotations
 import importlib
 import os
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -58,6 +58,7 @@ __all__ = [
     "LogisticModel",
     "MlpModel",
     "RulesModel",
+    "SoftVote",
     "SvmModel",
     "TreeModel",
     "WindowModel",
@@ -875,6 +876,57 @@ _CLASSES: dict[str, type[WindowModel]] = {
     "hybrid": HybridModel,
     "mlp": MlpModel,
 }
+
+
+class SoftVote(WindowModel):
+    """Soft voting of trained models: the mean of their window probabilities, equal weights.
+
+    Built from fitted members (a :class:`WindowModel` or a CNN of :mod:`classify.models.neural`,
+    not one that needs the target's windows);
+    ``classes_`` is the union of theirs, a member's missing class counting 0. Nothing is fitted
+    here and nothing is weighted, so the vote adds no constant to choose. A vote is not saved as a
+    file: its members are (``save_model`` on each).
+    """
+
+    name = "soft_vote"
+
+    def __init__(self, members: Sequence[WindowModel]) -> None:
+        members = list(members)
+        if len(members) < 2:
+            raise FrbdError(f"a soft vote needs at least 2 trained models, got {len(members)}")
+        for m in members:
+            if not callable(getattr(m, "predict_proba", None)) or not hasattr(m, "classes_"):
+                raise FrbdError(f"a soft vote's members are trained models, got {type(m).__name__}")
+            if getattr(m, "needs_target_windows", False):
+                raise FrbdError(
+                    f"{m.name}: a model adapted to target windows cannot vote (adapt the vote's members)"
+                )
+        super().__init__()
+        self.members = members
+        self.classes_ = np.array(sorted({str(c) for m in members for c in m.classes_}), dtype=object)
+
+    def __repr__(self) -> str:
+        return f"SoftVote([{', '.join(m.name for m in self.members)}])"
+
+    def fit(self, windows: Windows, y=None) -> SoftVote:
+        raise FrbdError("a soft vote is not trained: train its members, then build SoftVote(members)")
+
+    def predict_proba(self, windows: Windows) -> np.ndarray:
+        col = {c: i for i, c in enumerate(self.classes_)}
+        out = np.zeros((len(windows), len(self.classes_)))
+        for m in self.members:
+            p = np.asarray(m.predict_proba(windows), dtype=float)
+            out[:, [col[str(c)] for c in m.classes_]] += p
+        return out / len(self.members)
+
+    def explain(self) -> str:
+        head = f"soft vote of {len(self.members)} models (mean of their window probabilities, equal weights):"
+        return "\n\n".join([head, *(f"[{i + 1}] {m.explain()}" for i, m in enumerate(self.members))])
+
+    def get_state(self) -> dict:
+        raise FrbdError("a soft vote is not saved: save its members")
+
+
 #: The classifiers on the physics features.
 FEATURE_MODELS: tuple[str, ...] = ("tree", "logistic", "forest", "svm", "hybrid", "mlp")
 
