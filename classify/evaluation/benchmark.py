@@ -1327,7 +1327,7 @@ def _sim_to_real_seed(
             t1 = time.perf_counter()
             clf: Any = "rules" if n == "rules" else run.make(n, seed).fit(sim_w)
             fit_s = time.perf_counter() - t1 if n != "rules" else 0.0
-            if n != "rules":
+            if any(n in members for members in run.cfg.votes.values()):
                 fitted[n] = (clf, fit_s, n_train)
             _score_sim_model(*ctx, "sim_to_real", clf, fit_s)
             if n in da_names:
