@@ -534,8 +534,44 @@ def _reference_response(cal: Calibration, rec: Recording) -> float:
 
 
 # ---- fragments -------------------------------------------------------------------------
-def write_fragment(cal: Calibration, path, *, overwrite: bool = False, command: str | None = None) -> Path:
-    """Write the calibration as a YAML sweep-config fragment (refuses to replace a file)."""
+def background_section(recordings, part, channel: str, fragment_path) -> dict:
+    """The ``background`` entry of a fragment that makes a sweep add the calibration's recording
+    itself (one recording; its ``part``; ``channel`` as the calibration read it): the file relative
+    to the fragment's folder, its checksum, and for a generic file its rate and unit.
+
+    Raises
+    ------
+    FrbdError
+        Not exactly one recording, or one without a source file.
+    """
+    import os
+
+    from frbd_data.datasets.config import file_sha256
+    from frbd_data.recordings.loaders import dataset_of
+
+    recs = list(recordings)
+    if len(recs) != 1:
+        raise FrbdError(f"--background takes exactly one usable recording, got {len(recs)}")
+    rec = recs[0]
+    if not rec.source_file or not Path(rec.source_file).is_file():
+        raise FrbdError(f"{rec.recording_id}: --background needs the recording's file")
+    src = Path(rec.source_file).resolve()
+    out = {
+        "file": os.path.relpath(src, Path(fragment_path).resolve().parent),
+        "channel": str(channel),
+        "part": [float(v) for v in part],
+        "sha256": file_sha256(src),
+    }
+    if dataset_of(src) == "generic":
+        out.update(fs_hz=float(rec.extra.get("resampled_from_hz", rec.fs_hz)), unit=rec.unit)
+    return out
+
+
+def write_fragment(
+    cal: Calibration, path, *, overwrite: bool = False, command: str | None = None, extra: dict | None = None
+) -> Path:
+    """Write the calibration as a YAML sweep-config fragment (refuses to replace a file); ``extra``:
+    more top-level keys (``background``, see :func:`background_section`)."""
     from frbd_data.errors import check_output_path
 
     p = check_output_path(path, overwrite, "calibration fragment", (".yaml", ".yml"))
@@ -545,7 +581,11 @@ def write_fragment(cal: Calibration, path, *, overwrite: bool = False, command: 
     ]
     if command:
         head.append(f"# written by: {command}")
-    text = "\n".join(head) + "\n" + yaml.safe_dump(cal.to_fragment(), sort_keys=False, width=100)
+    text = (
+        "\n".join(head)
+        + "\n"
+        + yaml.safe_dump({**cal.to_fragment(), **(extra or {})}, sort_keys=False, width=100)
+    )
     p.write_text(text, encoding="utf-8")
     return p
 

@@ -301,3 +301,41 @@ def test_configs_without_background_randomisation_keep_their_hash():
     _, spec = load_config(ROOT / "configs" / "cwru_dr.yaml")
     assert spec.config_sha256 == "7ea09f4ad03c31dd17fb614d5586fb97f62cac6f8dfbc9cc86926428cc603d7d"
     assert "noise_ripple_db" not in spec.config["sensor"]
+
+
+def test_cli_calibrate_background_writes_the_recording_into_the_fragment(tmp_path):
+    """--background: the fragment names the recording (relative to the fragment), its part and
+    checksum; a sweep merged with it reads that file as its recorded background, wherever the
+    fragment is merged from; more than one recording is a one-line error."""
+    from frbd_data.cli import main
+    from frbd_data.datasets.config import file_sha256
+
+    rng = np.random.default_rng(1)
+    data = tmp_path / "data"
+    data.mkdir()
+    for name in ("a", "b"):
+        np.save(data / f"{name}.npy", 0.05 * rng.normal(size=24000) + 0.02 * np.sin(np.arange(24000) * 0.3))
+    frag = tmp_path / "frags" / "machine.yaml"
+    frag.parent.mkdir()
+    args = ["calibrate", str(data / "a.npy"), "--fs", "12000", "--rpm", "1797", "--bearing", "6205-2RS"]
+    res = CliRunner().invoke(main, [*args, "--part", "0", "0.5", "--background", "--out", str(frag)])
+    assert res.exit_code == 0, res.output
+    bg = load_fragment(frag)["background"]
+    assert bg == {
+        "file": "../data/a.npy",
+        "channel": "auto",
+        "part": [0.0, 0.5],
+        "sha256": file_sha256(data / "a.npy"),
+        "fs_hz": 12000.0,
+        "unit": "g",
+    }
+    raw = {"name": "t", "bearing": "6205-2RS", "duration_s": 0.1, "sweep": {"axes": {"location": ["none"]}}}
+    _, spec = parse_config(apply_calibration(raw, frag), base_dir=tmp_path / "elsewhere")
+    assert spec.background.path == str((data / "a.npy").resolve()) and spec.background.part == (0.0, 0.5)
+    x = spec.background.signal(12000.0)
+    assert len(x) == 12000 and abs(float(np.mean(x))) < 1e-12
+    two = CliRunner().invoke(
+        main, [*args[:2], str(data / "b.npy"), *args[2:], "--background", "--out", str(tmp_path / "two.yaml")]
+    )
+    assert two.exit_code == 2 and "--background takes exactly one usable recording, got 2" in two.output
+    assert "Traceback" not in two.output and not (tmp_path / "two.yaml").exists()

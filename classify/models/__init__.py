@@ -6,7 +6,8 @@
   bearing of a machine is faulty, from all its sensors);
 * :mod:`~classify.models.transformers`: :class:`FeatureExtractor` (windows -> named features);
 * :mod:`~classify.models.classifiers`: the registry (:func:`make_model`), the rules, tree,
-  logistic, forest and svm models, and model files (:func:`save_model`, :func:`load_model`);
+  logistic, forest, svm, hybrid and mlp models, soft voting (:class:`SoftVote`) and model files
+  (:func:`save_model`, :func:`load_model`);
 * :mod:`~classify.models.neural`: the torch CNNs (torch is imported only when they are used).
 """
 
@@ -17,6 +18,7 @@ _EXPORTS = {
         name: ".classifiers"
         for name in (
             "CLASSIFIER_NAMES",
+            "SoftVote",
             "WindowModel",
             "load_classifier",
             "load_model",

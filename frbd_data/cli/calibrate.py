@@ -84,6 +84,13 @@ __all__ = ["calibrate"]
     "around the fit (frequency x/1.25..x1.25, damping and weight x/2..x2) and the background "
     "shape's tilt (+-1.5 dB/octave above 1 kHz) and ripple (+-3 dB per octave knot).",
 )
+@click.option(
+    "--background",
+    "with_background",
+    is_flag=True,
+    help="Also write the recording itself (one healthy recording, its --part) as the corpus's "
+    "recorded background: the sweep adds segments of it instead of Gaussian noise of its spectrum.",
+)
 @click.option("--plot", type=click.Path(path_type=Path, dir_okay=False), default=None, help="PNG of the fit.")
 @click.option("--overwrite", is_flag=True, help="Replace an existing --out / --plot file.")
 @click.option("--json", "as_json", is_flag=True, help="Print the fragment as one JSON object.")
@@ -107,6 +114,7 @@ def calibrate(
     noise_spread,
     part,
     randomise,
+    with_background,
     plot,
     overwrite,
     as_json,
@@ -162,8 +170,14 @@ def calibrate(
         sys.exit(1)
     for s in cal.skipped:
         click.echo(f"frbd: skipped {s['file'] or s['recording_id']}: {s['error']}", err=True)
+    extra = {}
+    if with_background:
+        from frbd_data.calibration import background_section
+
+        used = [r for r in recs if r.recording_id in {s["recording_id"] for s in cal.sources}]
+        extra["background"] = background_section(used, part, channel, out)
     command = "frbd calibrate " + " ".join(shlex.quote(a) for a in sys.argv[2:])
-    write_fragment(cal, out, overwrite=overwrite, command=command)
+    write_fragment(cal, out, overwrite=overwrite, command=command, extra=extra)
     if plot is not None:
         from frbd_data.calibration import plot_calibration
 

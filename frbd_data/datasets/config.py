@@ -1202,7 +1202,7 @@ def read_yaml(path, what: str):
 
 # ---- calibration fragments (written by frbd_data.calibration, merged here) ------------------
 #: Top-level keys of a calibration fragment (see :meth:`frbd_data.calibration.Calibration.to_fragment`).
-FRAGMENT_KEYS = ("calibration", "sensor", "rig", "axes", "drop_axes")
+FRAGMENT_KEYS = ("calibration", "sensor", "rig", "axes", "drop_axes", "background")
 
 
 def load_fragment(path) -> dict:
@@ -1216,7 +1216,7 @@ def _check_fragment(data, source: str) -> dict:
     unknown = [k for k in data if k not in FRAGMENT_KEYS]
     if unknown:
         raise UnknownNameError("calibration fragment key", str(unknown[0]), list(FRAGMENT_KEYS))
-    for key in ("sensor", "rig", "axes"):
+    for key in ("sensor", "rig", "axes", "background"):
         if key in data and not isinstance(data[key], Mapping):
             raise FrbdError(f"{source}: {key} must be a mapping")
     if "drop_axes" in data and not isinstance(data["drop_axes"], list):
@@ -1227,7 +1227,8 @@ def _check_fragment(data, source: str) -> dict:
 def apply_calibration(raw_config: Mapping, fragment) -> dict:
     """A raw sweep config (dict, as read from YAML) with a calibration fragment merged in.
 
-    The fragment's ``sensor`` and ``rig`` entries replace the config's; in every block, the axes
+    The fragment's ``sensor``, ``rig`` and ``background`` (a recorded background, its file relative
+    to the fragment) entries replace the config's; in every block, the axes
     named in ``drop_axes`` (and any axis setting a replaced sensor/rig field) are removed and the
     fragment's ``axes`` are added (in a grid block a range axis gets ``num: 3``). The fragment's
     ``calibration`` record is kept under the config's ``description``.
@@ -1251,6 +1252,11 @@ def apply_calibration(raw_config: Mapping, fragment) -> dict:
     )
     cfg = copy.deepcopy(dict(raw_config))
     cfg.pop("calibration", None)
+    if frag.get("background"):  # its file relative to the fragment's folder
+        bg = copy.deepcopy(dict(frag["background"]))
+        if isinstance(fragment, (str, Path)) and "file" in bg and not Path(str(bg["file"])).is_absolute():
+            bg["file"] = str(Path(fragment).parent / str(bg["file"]))
+        cfg["background"] = bg
     replaced: set[str] = set()
     for sec in ("sensor", "rig"):
         if frag.get(sec):
