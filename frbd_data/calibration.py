@@ -49,7 +49,6 @@ Examples
 
 from __future__ import annotations
 
-import hashlib
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -241,13 +240,9 @@ def _r(v: float) -> float:
 
 
 def _sha256(path: str | None) -> str | None:
-    if not path or not Path(path).is_file():
-        return None
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
+    from frbd_data.recordings.loaders import file_sha256
+
+    return file_sha256(path) if path and Path(path).is_file() else None
 
 
 def _band_spectrum(x: np.ndarray, fs_hz: float, n_bands: int) -> tuple[np.ndarray, np.ndarray]:
@@ -546,7 +541,6 @@ def background_section(recordings, part, channel: str, fragment_path) -> dict:
     """
     import os
 
-    from frbd_data.datasets.config import file_sha256
     from frbd_data.recordings.loaders import dataset_of
 
     recs = list(recordings)
@@ -560,7 +554,7 @@ def background_section(recordings, part, channel: str, fragment_path) -> dict:
         "file": os.path.relpath(src, Path(fragment_path).resolve().parent),
         "channel": str(channel),
         "part": [float(v) for v in part],
-        "sha256": file_sha256(src),
+        "sha256": _sha256(str(src)),
     }
     if dataset_of(src) == "generic":
         out.update(fs_hz=float(rec.extra.get("resampled_from_hz", rec.fs_hz)), unit=rec.unit)

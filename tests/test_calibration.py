@@ -308,7 +308,7 @@ def test_cli_calibrate_background_writes_the_recording_into_the_fragment(tmp_pat
     checksum; a sweep merged with it reads that file as its recorded background, wherever the
     fragment is merged from; more than one recording is a one-line error."""
     from frbd_data.cli import main
-    from frbd_data.datasets.config import file_sha256
+    from frbd_data.recordings.loaders import file_sha256
 
     rng = np.random.default_rng(1)
     data = tmp_path / "data"

@@ -365,7 +365,7 @@ def _background_signal(bg: BackgroundSpec, fs_hz: float):
 
     import numpy as np
 
-    from frbd_data.recordings.loaders import dataset_of, load_recording
+    from frbd_data.recordings.loaders import dataset_of, file_sha256, load_recording
 
     if file_sha256(bg.path) != bg.sha256:
         raise FrbdError(f"background '{bg.path}' changed since the config was built (sha256 differs)")
@@ -391,15 +391,6 @@ def _background_signal(bg: BackgroundSpec, fs_hz: float):
     x = x - float(np.mean(x))
     x.setflags(write=False)
     return x
-
-
-def file_sha256(path) -> str:
-    """SHA-256 of a file's bytes."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 class SweepConfig(_Strict):
@@ -979,6 +970,8 @@ def _background_spec(
     bc: BackgroundConfig, base_dir, fs_hz: float
 ) -> tuple[BackgroundSpec | None, list[Problem]]:
     """The resolved background file, checked (exists, checksum, part, readable at the corpus rate)."""
+    from frbd_data.recordings.loaders import file_sha256
+
     p = Path(bc.file).expanduser()
     if not p.is_absolute() and base_dir is not None and (Path(base_dir) / p).exists():
         p = Path(base_dir) / p

@@ -104,11 +104,9 @@ def _write_atomic(path: Path, data: bytes) -> None:
 
 
 def _sha256_file(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
+    from frbd_data.recordings.loaders import file_sha256
+
+    return file_sha256(path)
 
 
 def _json_default(o):

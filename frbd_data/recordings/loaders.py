@@ -86,6 +86,17 @@ _CWRU_VAR = re.compile(r"^X(\d+)_(DE|FE|BA)_time$")
 
 
 # ---- helpers -----------------------------------------------------------------------------
+def file_sha256(path) -> str:
+    """SHA-256 of a file's bytes (hex), read in blocks of 1 MB."""
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
 def _existing_file(path, what: str) -> Path:
     p = Path(path)
     if not p.exists():
