@@ -361,14 +361,11 @@ class BackgroundSpec:
 
 @functools.lru_cache(maxsize=4)
 def _background_signal(bg: BackgroundSpec, fs_hz: float):
-    import dataclasses as _dc
-
+    """The samples of ``bg`` (its checksum was checked when the spec was built, in every worker)."""
     import numpy as np
 
-    from frbd_data.recordings.loaders import dataset_of, file_sha256, load_recording
+    from frbd_data.recordings.loaders import dataset_of, load_recording
 
-    if file_sha256(bg.path) != bg.sha256:
-        raise FrbdError(f"background '{bg.path}' changed since the config was built (sha256 differs)")
     # a generic file needs a shaft speed and a bearing for its metadata only: the samples are used
     generic = {"speed_rpm": 1.0, "bearing": "6205-2RS"} if dataset_of(Path(bg.path)) == "generic" else {}
     rec = load_recording(bg.path, channel=bg.channel, fs_hz=bg.fs_hz, unit=bg.unit, **generic)
@@ -379,7 +376,7 @@ def _background_signal(bg: BackgroundSpec, fs_hz: float):
     rec = rec.in_unit("m/s^2")
     n = len(rec.signal)
     a, b = int(round(bg.part[0] * n)), int(round(bg.part[1] * n))
-    rec = _dc.replace(rec, signal=np.asarray(rec.signal)[a:b])
+    rec = dataclasses.replace(rec, signal=np.asarray(rec.signal)[a:b])
     if rec.fs_hz != fs_hz:
         rec = rec.resample(fs_hz)
     x = np.asarray(rec.signal, dtype=np.float64)
