@@ -802,7 +802,8 @@ def scores(ev: Evaluation) -> dict:
     precision / recall / F1 and support, and window-level accuracy of an evaluation (over the
     diagnosed recordings; ``n_failed`` counts the others)."""
     t = ev.scored_table
-    pc = per_class_scores(ev.confusion)
+    cm = ev.confusion
+    pc = per_class_scores(cm)
     per_class = {}
     f1s = []
     for c, row in pc.iterrows():
@@ -811,7 +812,7 @@ def scores(ev: Evaluation) -> dict:
         f1 = None if r is None else (0.0 if p + r == 0 else 2 * p * r / (p + r))
         per_class[str(c)] = {
             "support": int(row["support"]),
-            "predicted": int(ev.confusion[c].sum()),
+            "predicted": int(cm[c].sum()),
             "precision": None if not math.isfinite(row["precision"]) else float(row["precision"]),
             "recall": r,
             "f1": f1,
@@ -829,8 +830,8 @@ def scores(ev: Evaluation) -> dict:
         "window_accuracy": ok_win / n_win if n_win else None,
         "n_test_windows": int(n_win),
         "per_class": per_class,
-        "labels": [str(c) for c in ev.confusion.index],
-        "confusion_matrix": ev.confusion.values.astype(int).tolist(),
+        "labels": [str(c) for c in cm.index],
+        "confusion_matrix": cm.values.astype(int).tolist(),
     }
 
 
@@ -2111,7 +2112,7 @@ def plot_confusion(result: Mapping, path: Path) -> Path:
         + f": acc {_f(result.get('accuracy_per_seed', [result['accuracy']])[0], '.2f')}",
         fontsize=8,
     )
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.2, right=0.97, bottom=0.18, top=0.84)  # fixed: tight_layout costs 40 %
     fig.savefig(path)
     plt.close(fig)
     return path

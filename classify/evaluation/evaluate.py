@@ -26,6 +26,7 @@ import math
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 import pandas as pd
@@ -239,10 +240,11 @@ def confusion_matrix(
 ) -> pd.DataFrame:
     """Counts with rows = truth and columns = prediction, over ``labels`` (others are added)."""
     labs = list(labels) + sorted((set(truth) | set(prediction)) - set(labels))
-    m = pd.DataFrame(0, index=pd.Index(labs, name="truth"), columns=pd.Index(labs, name="prediction"))
+    at = {c: i for i, c in enumerate(labs)}
+    counts = np.zeros((len(labs), len(labs)), dtype=np.int64)
     for t, p in zip(truth, prediction, strict=True):
-        m.loc[t, p] += 1
-    return m
+        counts[at[t], at[p]] += 1
+    return pd.DataFrame(counts, index=pd.Index(labs, name="truth"), columns=pd.Index(labs, name="prediction"))
 
 
 def per_class_scores(cm: pd.DataFrame) -> pd.DataFrame:
@@ -300,7 +302,12 @@ class Evaluation:
     def table(self) -> pd.DataFrame:
         """One row per *diagnosed* recording: file, recording_id, label, truth, prediction, correct,
         scored, rule, family, evidence, fs_hz, speed_rpm, bearing, channel, n_windows, and the CWRU
-        numbers when known. The failed recordings are in :attr:`failures` (and :meth:`rows`)."""
+        numbers when known. The failed recordings are in :attr:`failures` (and :meth:`rows`).
+        A copy: the evaluation is immutable, so its table is built once."""
+        return self._table.copy()
+
+    @cached_property
+    def _table(self) -> pd.DataFrame:
         rows = []
         for r in self.results:
             rec = r.recording
@@ -340,7 +347,7 @@ class Evaluation:
     @property
     def scored_table(self) -> pd.DataFrame:
         """The rows of :attr:`table` that are scored (their label names a class)."""
-        t = self.table
+        t = self._table
         return t[t["scored"].astype(bool)].reset_index(drop=True)
 
     @property
@@ -416,19 +423,6 @@ def _plain_dict(d: dict) -> dict:
     return {k: _plain(v) for k, v in d.items()}
 
 
-def _group_row(name: str, sub: pd.DataFrame) -> dict:
-    normal_truth = sub["truth"] == "normal"
-    normal_pred = sub["prediction"] == "normal"
-    return {
-        "group": name,
-        "n": int(len(sub)),
-        "correct": int(sub["correct"].sum()),
-        "accuracy": float(sub["correct"].mean()),
-        "false_alarms": int((normal_truth & ~normal_pred).sum()),
-        "missed": int((~normal_truth & normal_pred).sum()),
-    }
-
-
 def reporting_groups(table: pd.DataFrame) -> pd.DataFrame:
     """Accuracy by reporting group (see :meth:`Evaluation.groups` for the columns).
 
@@ -441,11 +435,24 @@ def reporting_groups(table: pd.DataFrame) -> pd.DataFrame:
     """
     t = table
     rows = []
+    truth_normal = (t["truth"] == "normal").to_numpy(bool)
+    pred_normal = (t["prediction"] == "normal").to_numpy(bool)
+    correct = t["correct"].to_numpy(bool)
 
     def add(name: str, mask) -> None:
-        sub = t[mask]
-        if len(sub):
-            rows.append(_group_row(name, sub))
+        m = np.asarray(mask, dtype=bool)
+        n = int(m.sum())
+        if n:
+            rows.append(
+                {
+                    "group": name,
+                    "n": n,
+                    "correct": int(correct[m].sum()),
+                    "accuracy": float(correct[m].mean()),
+                    "false_alarms": int((truth_normal[m] & ~pred_normal[m]).sum()),
+                    "missed": int((~truth_normal[m] & pred_normal[m]).sum()),
+                }
+            )
 
     if "scoring_group" in t and t["scoring_group"].notna().any():
         from frbd_data.recordings.built import SCORING_GROUPS
