@@ -877,6 +877,24 @@ def test_seeds_in_worker_processes_merge_as_a_serial_run():
     assert par.timings == serial.timings == {"x_s3": 3.0, "x_s0": 0.0, "x_s1": 1.0}
 
 
+def test_seeds_of_several_targets_in_one_pool_keep_their_own_arguments():
+    """The sim->real seeds of every target run in one pool (no core waits for a target's last
+    seed): each task with its own keyword arguments, merged in task order as a serial run."""
+    from classify.evaluation.benchmark import _map_seeds
+
+    tasks = [("x", 0), ("x", 1), ("y", 2)]
+    kws = [{"k": 10}, {"k": 10}, {"k": 100}]
+    serial, par = _FakeRun(quick=True, workers=2), _FakeRun(quick=False, workers=2)
+    _map_seeds(serial, _one_seed, tasks, kws)
+    _map_seeds(par, _one_seed, tasks, kws)
+    rows = {k: [(r["seed"], r["v"]) for r in v] for k, v in par.seed_rows.items()}
+    assert rows == {k: [(r["seed"], r["v"]) for r in v] for k, v in serial.seed_rows.items()}
+    assert list(rows) == [("x", "t", "b"), ("x", "t", "a"), ("y", "t", "b"), ("y", "t", "a")]
+    assert rows[("x", "t", "a")] == [(0, 0), (1, 10)] and rows[("y", "t", "b")] == [(2, 200)]
+    with pytest.raises(ValueError):  # one mapping per task, or one for all
+        _map_seeds(serial, _one_seed, tasks, kws[:2])
+
+
 # ---- per-target real splits and their own classifier parameters -------------------------------
 def _one_size_only(w: Windows, fault_type: str, size: float) -> Windows:
     """``w`` with ``fault_type`` at ``size`` only (as inner race at 0.007 in on the CWRU fan end)."""

@@ -1442,6 +1442,44 @@ def _split_seed(
         )
 
 
+def _corpus_seed(
+    run: _Runner,
+    scenario: str,
+    seed: int,
+    corpus_path: Path,
+    *,
+    names: Sequence[str],
+    real: Sequence[Recording],
+    target: str,
+    extra: Mapping[str, Any],
+) -> None:
+    """The results of ``scenario`` for one seed: every classifier of ``names`` trained on the seed's
+    corpus at ``corpus_path`` and scored on ``real`` (the uncalibrated corpus, an ablation
+    variant's); ``extra`` goes into each result."""
+    t0 = time.perf_counter()
+    w = run.corpus_windows(corpus_path)
+    with run.bar(len(names), f"{scenario} seed {seed}") as bar:
+        for n in names:
+            bar.set_postfix_str(n)
+            t1 = time.perf_counter()
+            clf = run.make(n, seed).fit(w)
+            fit_s = time.perf_counter() - t1
+            ev = run.evaluate(clf, real)
+            run.add(
+                scenario,
+                n,
+                ev,
+                target=target,
+                seed=seed,
+                **extra,
+                n_train_windows=len(w),
+                fit_s=fit_s,
+                test_s=ev.wall_time_s,
+            )
+            bar.update()
+    run.timings[f"{scenario}_s{seed}"] = time.perf_counter() - t0
+
+
 def _in_worker(run: _Runner, fn, args: tuple, kwargs: dict) -> tuple[dict, dict, tuple[int, int]]:
     """``fn(run, *args, **kwargs)`` in a worker process, with a feature cache of its own; returns
     the seed rows and timings it recorded and the cache's counts."""
@@ -1450,18 +1488,19 @@ def _in_worker(run: _Runner, fn, args: tuple, kwargs: dict) -> tuple[dict, dict,
     return run.seed_rows, run.timings, (cache.hits, cache.misses)
 
 
-def _map_seeds(run: _Runner, fn, tasks: Sequence[tuple], kwargs: dict) -> None:
-    """``fn(run, *task, **kwargs)`` for every task (a seed's training and scoring), in worker
-    processes when there are several tasks and cores (the config's ``workers``; null: every core),
-    else here in order; ``--quick`` runs here in order (its fits are too short to pay for starting
-    the workers). Each worker fits with the same classifier settings (the CNNs' own ``n_threads``,
-    the feature models' single job) as a run here, and its results are merged in task order, so the
-    results are those of a serial run, bit for bit (tests/test_benchmark.py); only the wall time
-    differs."""
+def _map_seeds(run: _Runner, fn, tasks: Sequence[tuple], kwargs: Mapping | Sequence[Mapping]) -> None:
+    """``fn(run, *task, **kwargs)`` for every task (a seed's training and scoring; ``kwargs`` one
+    mapping for every task or one per task), in worker processes when there are several tasks and
+    cores (the config's ``workers``; null: every core), else here in order; ``--quick`` runs here
+    in order (its fits are too short to pay for starting the workers). Each worker fits with the
+    same classifier settings (the CNNs' own ``n_threads``, the feature models' single job) as a run
+    here, and its results are merged in task order, so the results are those of a serial run, bit
+    for bit (tests/test_benchmark.py); only the wall time differs."""
+    each = [kwargs] * len(tasks) if isinstance(kwargs, Mapping) else list(kwargs)
     n_jobs = 1 if run.quick else min(len(tasks), run.cfg.workers or os.cpu_count() or 1)
     if n_jobs <= 1:
-        for task in tasks:
-            fn(run, *task, **kwargs)
+        for task, kw in zip(tasks, each, strict=True):
+            fn(run, *task, **kw)
         return
     from joblib import Parallel, delayed
 
@@ -1473,7 +1512,7 @@ def _map_seeds(run: _Runner, fn, tasks: Sequence[tuple], kwargs: dict) -> None:
     old = os.environ.get("OMP_WAIT_POLICY")
     os.environ["OMP_WAIT_POLICY"] = "PASSIVE"
     try:
-        jobs = (delayed(_in_worker)(worker, fn, t, kwargs) for t in tasks)
+        jobs = (delayed(_in_worker)(worker, fn, t, kw) for t, kw in zip(tasks, each, strict=True))
         done = Parallel(n_jobs=n_jobs, backend="loky")(jobs)
     finally:
         if old is None:
@@ -1721,7 +1760,9 @@ def _execute(
             )
     snrs = cfg.quick.snr_db if quick and cfg.quick.snr_db is not None else cfg.noise.snr_db
 
-    # sim -> real, per target and seed (noise on the primary target's models)
+    # sim -> real, per target and seed (noise on the primary target's models); the seeds of every
+    # target in one pool of workers, so that no core waits for the last seed of a target
+    s2r_tasks, s2r_ctx = [], []
     for tname, t in targets.items():
         real, real_w = real_by[tname], real_w_by[tname]
         s2r = t.sim_to_real
@@ -1765,10 +1806,11 @@ def _execute(
         ctx = dict(names=names, real=real, real_w=real_w, snrs=list(noisy), rules_noisy=rules_noisy)
         ctx.update(da_names=da_names, coral_names=coral_names, models_dir=models_dir, first_seed=seeds[0])
         ctx.update(dann_names=dann_names, background_names=bg_names)
-        _map_seeds(
-            run, _sim_to_real_seed, [(tname, seed, paths[seed], bg_paths.get(seed)) for seed in seeds], ctx
-        )
+        s2r_tasks += [(tname, seed, paths[seed], bg_paths.get(seed)) for seed in seeds]
+        s2r_ctx += [ctx] * len(seeds)
     del noisy
+    _map_seeds(run, _sim_to_real_seed, s2r_tasks, s2r_ctx)
+    del s2r_ctx
 
     def with_whole_normal(tname: str) -> tuple[list[Recording], Windows]:
         """The target's recordings with the whole normal record: the real-to-real splits never test
@@ -1798,35 +1840,22 @@ def _execute(
     real = real_by[primary]
     # the same corpus without the calibration: what the calibration is worth (primary target)
     unc = [n for n in s2r.uncalibrated if n in names and n != "rules"] if s2r.calibration else []
-    for seed in seeds if unc else []:
+    if unc:
+        unc_paths = {}
+        for seed in seeds:  # every seed's corpus first (parallel simulation), then the training
+            t0 = time.perf_counter()
+            unc_paths[seed] = run.corpus(
+                f"sim_to_real_uncalibrated_s{seed}",
+                s2r.config,
+                None,
+                {**s2r.set, **s2r.uncalibrated_set, "seed": seed},
+            )
+            run.timings[f"simulate_sim_to_real_uncalibrated_s{seed}"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        unc_path = run.corpus(
-            f"sim_to_real_uncalibrated_s{seed}",
-            s2r.config,
-            None,
-            {**s2r.set, **s2r.uncalibrated_set, "seed": seed},
-        )
-        unc_w = run.corpus_windows(unc_path)
-        with run.bar(len(unc), f"sim_to_real_uncalibrated seed {seed}") as bar:
-            for n in unc:
-                bar.set_postfix_str(n)
-                t1 = time.perf_counter()
-                clf = run.make(n, seed).fit(unc_w)
-                fit_s = time.perf_counter() - t1
-                ev = run.evaluate(clf, real)
-                run.add(
-                    "sim_to_real_uncalibrated",
-                    n,
-                    ev,
-                    target=primary,
-                    seed=seed,
-                    n_train_windows=len(unc_w),
-                    fit_s=fit_s,
-                    test_s=ev.wall_time_s,
-                )
-                bar.update()
-        del unc_w
-        run.timings[f"sim_to_real_uncalibrated_s{seed}"] = time.perf_counter() - t0
+        ctx = dict(names=unc, real=real, target=primary, extra={})
+        tasks = [("sim_to_real_uncalibrated", seed, unc_paths[seed]) for seed in seeds]
+        _map_seeds(run, _corpus_seed, tasks, ctx)
+        run.timings["sim_to_real_uncalibrated"] = time.perf_counter() - t0
 
     # real -> real (primary target)
     split_names = {
@@ -1902,34 +1931,19 @@ def _execute(
             for variant in variants:
                 t0 = time.perf_counter()
                 races, lubrication = variant.split("_")
-                for seed in seeds:
-                    path = run.corpus(
+                paths = {  # every seed's corpus first (parallel simulation), then the training
+                    seed: run.corpus(
                         f"ablation_{variant}_s{seed}",
                         base_cfg,
                         base_cal,
                         {**base_set, "model.races": races, "model.lubrication": lubrication, "seed": seed},
                     )
-                    w = run.corpus_windows(path)
-                    with run.bar(len(abl_names), f"ablation {variant} seed {seed}") as bar:
-                        for n in abl_names:
-                            t1 = time.perf_counter()
-                            clf = run.make(n, seed).fit(w)
-                            f_s = time.perf_counter() - t1
-                            ev = run.evaluate(clf, real)
-                            run.add(
-                                f"ablation_{variant}",
-                                n,
-                                ev,
-                                target=primary,
-                                seed=seed,
-                                races=races,
-                                lubrication=lubrication,
-                                n_train_windows=len(w),
-                                fit_s=f_s,
-                                test_s=ev.wall_time_s,
-                            )
-                            bar.update()
-                    del w
+                    for seed in seeds
+                }
+                extra = {"races": races, "lubrication": lubrication}
+                ctx = dict(names=abl_names, real=real, target=primary, extra=extra)
+                tasks = [(f"ablation_{variant}", seed, paths[seed]) for seed in seeds]
+                _map_seeds(run, _corpus_seed, tasks, ctx)
                 run.timings[f"ablation_{variant}"] = time.perf_counter() - t0
             run.notes.append(ablation_note(run.aggregated(), variants, abl_names, primary))
 
