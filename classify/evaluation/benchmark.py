@@ -1442,44 +1442,6 @@ def _split_seed(
         )
 
 
-def _corpus_seed(
-    run: _Runner,
-    scenario: str,
-    seed: int,
-    corpus_path: Path,
-    *,
-    names: Sequence[str],
-    real: Sequence[Recording],
-    target: str,
-    extra: Mapping[str, Any],
-) -> None:
-    """The results of ``scenario`` for one seed: every classifier of ``names`` trained on the seed's
-    corpus at ``corpus_path`` and scored on ``real`` (the uncalibrated corpus, an ablation
-    variant's); ``extra`` goes into each result."""
-    t0 = time.perf_counter()
-    w = run.corpus_windows(corpus_path)
-    with run.bar(len(names), f"{scenario} seed {seed}") as bar:
-        for n in names:
-            bar.set_postfix_str(n)
-            t1 = time.perf_counter()
-            clf = run.make(n, seed).fit(w)
-            fit_s = time.perf_counter() - t1
-            ev = run.evaluate(clf, real)
-            run.add(
-                scenario,
-                n,
-                ev,
-                target=target,
-                seed=seed,
-                **extra,
-                n_train_windows=len(w),
-                fit_s=fit_s,
-                test_s=ev.wall_time_s,
-            )
-            bar.update()
-    run.timings[f"{scenario}_s{seed}"] = time.perf_counter() - t0
-
-
 def _in_worker(run: _Runner, fn, args: tuple, kwargs: dict) -> tuple[dict, dict, tuple[int, int]]:
     """``fn(run, *args, **kwargs)`` in a worker process, with a feature cache of its own; returns
     the seed rows and timings it recorded and the cache's counts."""
@@ -1840,22 +1802,35 @@ def _execute(
     real = real_by[primary]
     # the same corpus without the calibration: what the calibration is worth (primary target)
     unc = [n for n in s2r.uncalibrated if n in names and n != "rules"] if s2r.calibration else []
-    if unc:
-        unc_paths = {}
-        for seed in seeds:  # every seed's corpus first (parallel simulation), then the training
-            t0 = time.perf_counter()
-            unc_paths[seed] = run.corpus(
-                f"sim_to_real_uncalibrated_s{seed}",
-                s2r.config,
-                None,
-                {**s2r.set, **s2r.uncalibrated_set, "seed": seed},
-            )
-            run.timings[f"simulate_sim_to_real_uncalibrated_s{seed}"] = time.perf_counter() - t0
+    for seed in seeds if unc else []:
         t0 = time.perf_counter()
-        ctx = dict(names=unc, real=real, target=primary, extra={})
-        tasks = [("sim_to_real_uncalibrated", seed, unc_paths[seed]) for seed in seeds]
-        _map_seeds(run, _corpus_seed, tasks, ctx)
-        run.timings["sim_to_real_uncalibrated"] = time.perf_counter() - t0
+        unc_path = run.corpus(
+            f"sim_to_real_uncalibrated_s{seed}",
+            s2r.config,
+            None,
+            {**s2r.set, **s2r.uncalibrated_set, "seed": seed},
+        )
+        unc_w = run.corpus_windows(unc_path)
+        with run.bar(len(unc), f"sim_to_real_uncalibrated seed {seed}") as bar:
+            for n in unc:
+                bar.set_postfix_str(n)
+                t1 = time.perf_counter()
+                clf = run.make(n, seed).fit(unc_w)
+                fit_s = time.perf_counter() - t1
+                ev = run.evaluate(clf, real)
+                run.add(
+                    "sim_to_real_uncalibrated",
+                    n,
+                    ev,
+                    target=primary,
+                    seed=seed,
+                    n_train_windows=len(unc_w),
+                    fit_s=fit_s,
+                    test_s=ev.wall_time_s,
+                )
+                bar.update()
+        del unc_w
+        run.timings[f"sim_to_real_uncalibrated_s{seed}"] = time.perf_counter() - t0
 
     # real -> real (primary target)
     split_names = {
@@ -1892,12 +1867,13 @@ def _execute(
         split_targets = getattr(cfg.splits, _SPLIT_KEYS[scen]).targets or [primary]
         if quick and cfg.quick.split_targets is not None:
             split_targets = [t for t in split_targets if t in cfg.quick.split_targets]
+        t0 = time.perf_counter()
+        tasks, ctxs = [], []  # the seeds of every target in one pool of workers
         for tname in split_targets:
             if tname not in split_sets:
                 split_sets[tname] = with_whole_normal(tname)
             recs, w = split_sets[tname]
-            label = scen if tname == primary else f"{scen} [{tname}]"  # results.json splits, timings_s
-            t0 = time.perf_counter()
+            label = scen if tname == primary else f"{scen} [{tname}]"  # results.json splits
             folds = real_splits(w, scen, **kw)
             run.folds[label] = [_fold_info(w, f) for f in folds]
             untested = [(f["name"], i) for f in run.folds[label] for i in f["untested_recording_ids"]]
@@ -1914,8 +1890,12 @@ def _execute(
                 tested = dict.fromkeys(rid[np.concatenate([f.test_idx for f in folds])])
                 run.evaluate("rules", [by_id[i] for i in tested])
             ctx = dict(folds=folds, real_w=w, by_id=by_id, snames=snames, target=tname)
-            _map_seeds(run, _split_seed, [(scen, seed) for seed in seeds], ctx)
-            run.timings[label] = time.perf_counter() - t0
+            tasks += [(scen, seed) for seed in seeds]
+            ctxs += [ctx] * len(seeds)
+        _map_seeds(run, _split_seed, tasks, ctxs)
+        del ctxs
+        timing = scen if split_targets == [primary] else f"{scen} [{', '.join(split_targets)}]"
+        run.timings[timing] = time.perf_counter() - t0
 
     # ablation of the model variant (primary target)
     if cfg.ablation.enabled:
@@ -1931,19 +1911,34 @@ def _execute(
             for variant in variants:
                 t0 = time.perf_counter()
                 races, lubrication = variant.split("_")
-                paths = {  # every seed's corpus first (parallel simulation), then the training
-                    seed: run.corpus(
+                for seed in seeds:
+                    path = run.corpus(
                         f"ablation_{variant}_s{seed}",
                         base_cfg,
                         base_cal,
                         {**base_set, "model.races": races, "model.lubrication": lubrication, "seed": seed},
                     )
-                    for seed in seeds
-                }
-                extra = {"races": races, "lubrication": lubrication}
-                ctx = dict(names=abl_names, real=real, target=primary, extra=extra)
-                tasks = [(f"ablation_{variant}", seed, paths[seed]) for seed in seeds]
-                _map_seeds(run, _corpus_seed, tasks, ctx)
+                    w = run.corpus_windows(path)
+                    with run.bar(len(abl_names), f"ablation {variant} seed {seed}") as bar:
+                        for n in abl_names:
+                            t1 = time.perf_counter()
+                            clf = run.make(n, seed).fit(w)
+                            f_s = time.perf_counter() - t1
+                            ev = run.evaluate(clf, real)
+                            run.add(
+                                f"ablation_{variant}",
+                                n,
+                                ev,
+                                target=primary,
+                                seed=seed,
+                                races=races,
+                                lubrication=lubrication,
+                                n_train_windows=len(w),
+                                fit_s=f_s,
+                                test_s=ev.wall_time_s,
+                            )
+                            bar.update()
+                    del w
                 run.timings[f"ablation_{variant}"] = time.perf_counter() - t0
             run.notes.append(ablation_note(run.aggregated(), variants, abl_names, primary))
 
