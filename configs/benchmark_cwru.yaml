@@ -81,6 +81,10 @@ da:                                # sim_to_real_da: the models adapted to the t
   # decision rule (drive end 68.9 ± 0.0 against 62.6 ± 6.1 %), but with it the full run took 1810 s,
   # above the 30-minute budget, for no gain over AdaBN on the same ensemble (docs/benchmark.md
   # "DANN with the ensemble"): {cnn_envelope: {mixup: 0.2, n_members: 5}} turns it on
+  # self_training_classifiers (sim_to_real_da_self, self-training on the pseudo-labels after AdaBN):
+  # not set. Measured on the drive end by its rule, 82.6 +- 0.9 against AdaBN's 81.6 +- 1.4 %, and
+  # on the fan end 74.6 +- 5.8 against 75.4 +- 4.4 (docs/benchmark.md "Self-training on the target's
+  # pseudo-labels"): [cnn_envelope] turns it on (about 3 s per seed and target)
 ablation:                          # the primary target's corpus in each variant, 40 signals per class
   set: {sweep.0.samples: 40, sweep.1.samples: 40, sweep.2.samples: 40, sweep.3.samples: 40}
   variants: [rigid_dry, rigid_grease, flexible_dry, flexible_grease]

@@ -491,11 +491,13 @@ def test_recorded_background_corpus_on_the_quick_records(quick, tmp_path):
 
 
 @needs_quick
-def test_dann_scenario_on_the_quick_corpora(quick, tmp_path):
+def test_dann_and_self_training_scenarios_on_the_quick_corpora(quick, tmp_path):
     """sim_to_real_da_dann (skipped by --quick itself, for its time): the config's cnn_envelope on the
     quick run's cached corpora (drive end only), trained with DANN on the target's unlabelled
     windows, then AdaBN, with settings of its own (da.dann_params, here an ensemble of two): the
-    results.json contract, the note, and model files that say so."""
+    results.json contract, the note, and model files that say so. In the same run,
+    sim_to_real_da_self (the sim_to_real network self-trained on its pseudo-labels): its rows and
+    note, and no model file (its weights are the target's)."""
     pytest.importorskip("torch")
     from classify.models.classifiers import load_classifier
 
@@ -509,6 +511,7 @@ def test_dann_scenario_on_the_quick_corpora(quick, tmp_path):
             "dann_classifiers": ["cnn_envelope"],
             "dann_weight": 0.5,
             "dann_params": {"cnn_envelope": {"n_members": 2, "mixup": 0.2}},
+            "self_training_classifiers": ["cnn_envelope"],
         },
         ablation={"enabled": False},
         splits={k: {"enabled": False} for k in ("fault_size", "load", "recording")},
@@ -525,7 +528,15 @@ def test_dann_scenario_on_the_quick_corpora(quick, tmp_path):
     assert {(r["scenario"], r["classifier"]) for r in got["results"]} == {
         ("sim_to_real", "cnn_envelope"),
         ("sim_to_real_da_dann", "cnn_envelope"),
+        ("sim_to_real_da_self", "cnn_envelope"),
     }
+    (st,) = [r for r in got["results"] if r["scenario"] == "sim_to_real_da_self"]
+    assert st["seeds"] == QUICK_SEEDS and len(st["accuracy_per_seed"]) == len(QUICK_SEEDS)
+    assert any(
+        n.startswith("sim_to_real_da_self: cnn_envelope") and "pseudo-labels" in n for n in got["notes"]
+    )
+    assert "sim_to_real_da_self" in got["split_notes"]
+    assert not list((tmp_path / "r" / "models").glob("sim_to_real_da_self_*"))
     (row,) = [r for r in got["results"] if r["scenario"] == "sim_to_real_da_dann"]
     assert row["target"] == "cwru_de" and row["seeds"] == QUICK_SEEDS
     assert len(row["accuracy_per_seed"]) == len(QUICK_SEEDS) and row["accuracy"] == row["accuracy_mean"]
@@ -747,6 +758,10 @@ def test_bad_classifier_and_values_are_one_line(tmp_path):
     p = write_config(tmp_path, da={"dann_classifiers": ["forest"]})
     assert_one_line_error(
         ["benchmark", p, "--report", tmp_path / "r"], "da.dann_classifiers: 'forest' is not a CNN"
+    )
+    p = write_config(tmp_path, da={"self_training_classifiers": ["svm"]})
+    assert_one_line_error(
+        ["benchmark", p, "--report", tmp_path / "r"], "da.self_training_classifiers: 'svm' is not a CNN"
     )
     p = write_config(tmp_path, da={"dann_classifiers": ["cnn_envelope"], "dann_weight": 0})
     assert_one_line_error(["benchmark", p, "--report", tmp_path / "r"], "dann_weight")

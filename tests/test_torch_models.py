@@ -658,3 +658,51 @@ def test_dann_stop_fixed_trains_max_epochs_and_keeps_the_last_weights(windows, t
     np.testing.assert_array_equal(back.predict_proba(small), fixed.predict_proba(small))
     with pytest.raises(FrbdError, match="dann_stop must be 'source' or 'fixed'"):
         tm.CnnRawModel(**kw, dann_stop="last").fit(small, target=target)
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_self_training_on_pseudo_labels_never_reads_the_target_labels(fitted, windows, name):
+    """self_trained(): AdaBN, then rounds of training on the model's own most confident labels of
+    each predicted class (the counts recorded), then AdaBN again. The target's labels are never read
+    (garbage, absent or true labels give the same bits), the source model is untouched, two calls
+    give the same bits, and re-adapting to the same windows (what evaluation does) changes nothing."""
+    from classify.models import neural as tm
+
+    m = fitted[name]
+    before = {k: v.clone() for k, v in m.net_.state_dict().items()}
+    target = _noisy_target(windows, level=0.5, labels="drop")
+    a = m.self_trained(target)
+    assert a.needs_target_windows and not m.needs_target_windows
+    for k, v in m.net_.state_dict().items():
+        assert torch.equal(v, before[k]), k
+    sd = a.net_.state_dict()
+    weights = [k for k in sd if k.endswith("weight")]
+    assert any(not torch.equal(sd[k], before[k]) for k in weights)  # trained, not only AdaBN
+    rounds = a.adaptation_["self_training"]
+    assert [r["portion"] for r in rounds] == list(tm.SELF_TRAINING["portions"])
+    pred = m.adapted(target).predict(target)  # the first round's labels are the AdaBN model's
+    want = sum(-(-int((pred == c).sum()) // 2) for c in np.unique(pred))  # half of each class, rounded up
+    assert rounds[0]["n_labelled"] == want == sum(rounds[0]["per_class"].values())
+    assert rounds[0]["n_labelled"] < rounds[1]["n_labelled"] <= len(target)
+    assert "self-training" in a.explain() and "pseudo-labels" in a.explain()
+    p = a.predict_proba(target)
+    for labels in ("garbage", None):
+        other = m.self_trained(_noisy_target(windows, level=0.5, labels=labels))
+        np.testing.assert_array_equal(other.predict_proba(target), p)
+    again = a.adapted(target)
+    np.testing.assert_array_equal(again.predict_proba(target), p)
+    assert again.adaptation_["self_training"] == rounds
+
+
+def test_self_training_an_ensemble_trains_each_member(windows):
+    from classify.models import neural as tm
+
+    small = _subset(windows, np.arange(0, len(windows), 2))
+    ens = tm.CnnEnvelopeModel(**{**FAST, "max_epochs": 2, "n_members": 2}).fit(small)
+    target = _noisy_target(small, level=0.5)
+    a = ens.self_trained(target)
+    for src, new in zip(ens.net_.members, a.net_.members, strict=True):
+        w = next(k for k in src.state_dict() if k.endswith("weight"))
+        assert not torch.equal(src.state_dict()[w], new.state_dict()[w])
+    p = a.predict_proba(target)
+    assert np.allclose(p.sum(axis=1), 1.0)

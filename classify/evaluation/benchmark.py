@@ -119,6 +119,12 @@ SPLIT_NOTES = {
         "reversal layer, pushes the features to hide whether a window is simulated or real), then AdaBN "
         "on the same windows; no test label is used."
     ),
+    "sim_to_real_da_self": (
+        "CNNs adapted with AdaBN, then self-trained on their own pseudo-labels of the target's unlabelled "
+        "windows (class-balanced: in each round the most confident windows of each predicted class are "
+        "trained on with that class; every window of the tested recordings was seen without its label), "
+        "then AdaBN again; no test label is used."
+    ),
     "sim_to_real_uncalibrated": (
         "as sim_to_real, on the same sweep simulated without the calibration fragment (the model's "
         "default transfer path and noise): what the calibration is worth."
@@ -263,6 +269,11 @@ class DAConfig(_Strict):
         "(scenario sim_to_real_da_dann)",
     )
     dann_weight: float = Field(1.0, gt=0, description="weight of the DANN domain-classifier loss")
+    self_training_classifiers: list[str] = Field(
+        default_factory=list,
+        description="CNNs also self-trained on the target's pseudo-labels after AdaBN "
+        "(scenario sim_to_real_da_self; classify.models.neural.SELF_TRAINING)",
+    )
     dann_params: dict[str, dict[str, Any]] = Field(
         default_factory=dict,
         description="settings of the DANN fits only, per CNN, over its `classifiers` settings "
@@ -467,6 +478,7 @@ def load_benchmark_config(config) -> tuple[BenchmarkConfig, Path, str]:
     for where, names in (
         ("da.coral_classifiers", cfg.da.coral_classifiers),
         ("da.dann_classifiers", cfg.da.dann_classifiers),
+        ("da.self_training_classifiers", cfg.da.self_training_classifiers),
         ("quick.dann_classifiers", cfg.quick.dann_classifiers or []),
     ):
         for n in names:
@@ -1303,12 +1315,14 @@ def _sim_to_real_seed(
     first_seed: int,
     dann_names: Sequence[str] = (),
     background_names: Sequence[str] = (),
+    self_names: Sequence[str] = (),
 ) -> None:
     """The sim->real results of one target and seed: every classifier trained on the seed's corpus
     at ``corpus_path`` (those of ``background_names`` on its twin with the recorded background at
     ``background_path``), scored on the target's recordings (and, with ``snrs``, on their noisy
-    copies), adapted (DA) and trained with deep CORAL or DANN where asked; the first seed's models
-    are saved."""
+    copies), adapted (DA), self-trained on the target's pseudo-labels and trained with deep CORAL or
+    DANN where asked; the first seed's models are saved (not the self-trained ones: their weights
+    are the target's)."""
     t0 = time.perf_counter()
     win, nseed = run.cfg.window_s, run.cfg.noise.seed
     noisy = {snr: [add_white_noise(r, snr, win, nseed) for r in real] for snr in snrs}
@@ -1338,6 +1352,23 @@ def _sim_to_real_seed(
                     *ctx,
                     "sim_to_real_da",
                     ada,
+                    fit_s + time.perf_counter() - t1,
+                    n_target_windows_unlabelled=len(real_w),
+                )
+            if n in self_names:
+                t1 = time.perf_counter()
+                st = clf.self_trained(unlabelled(real_w))
+                _score_sim_model(
+                    run,
+                    n,
+                    real,
+                    tname,
+                    seed,
+                    None,
+                    training,
+                    n_train,
+                    "sim_to_real_da_self",
+                    st,
                     fit_s + time.perf_counter() - t1,
                     n_target_windows_unlabelled=len(real_w),
                 )
@@ -1687,6 +1718,19 @@ def _execute(
             "standardisation on the target for the feature models, AdaBN for the CNNs); no test label is "
             "used."
         )
+    self_names = [n for n in names if cfg.da.enabled and n in cfg.da.self_training_classifiers]
+    if self_names:
+        from classify.models.neural import SELF_TRAINING
+
+        st = SELF_TRAINING
+        run.notes.append(
+            f"sim_to_real_da_self: {', '.join(self_names)} adapted with AdaBN, then self-trained on the "
+            f"target's pseudo-labels ({len(st['portions'])} rounds: of the windows predicted as each class "
+            f"the most confident {', then '.join(f'{p:g}' for p in st['portions'])}, {st['epochs']} epochs "
+            f"each at {st['lr_factor']:g} x the learning rate), then AdaBN again (every window of the "
+            "tested recordings was seen, without its label); no test label is used; no model file (its "
+            "weights are the target's)."
+        )
     coral_names = [n for n in names if cfg.da.enabled and n in cfg.da.coral_classifiers]
     if coral_names:
         run.notes.append(
@@ -1767,7 +1811,7 @@ def _execute(
             rules_noisy = {}
         ctx = dict(names=names, real=real, real_w=real_w, snrs=list(noisy), rules_noisy=rules_noisy)
         ctx.update(da_names=da_names, coral_names=coral_names, models_dir=models_dir, first_seed=seeds[0])
-        ctx.update(dann_names=dann_names, background_names=bg_names)
+        ctx.update(dann_names=dann_names, background_names=bg_names, self_names=self_names)
         s2r_tasks += [(tname, seed, paths[seed], bg_paths.get(seed)) for seed in seeds]
         s2r_ctx += [ctx] * len(seeds)
     del noisy

@@ -294,6 +294,29 @@ def _envelope_net(n_orders: int, n_classes: int, n_channels: int = 1) -> nn.Modu
     )
 
 
+#: Constants of :meth:`_TorchWindowModel.self_trained`, fixed before any measurement
+#: (docs/benchmark.md "Self-training on the target's pseudo-labels").
+SELF_TRAINING: dict[str, Any] = {"portions": (0.5, 0.75), "epochs": 5, "lr_factor": 0.1}
+
+
+def _adabn(net: nn.Module, Z: torch.Tensor) -> None:
+    """AdaBN: every batch-norm layer's running mean and variance re-estimated on the inputs ``Z``
+    (a cumulative average over batches of 256), the weights unchanged; ``net`` left in eval mode."""
+    bns = [mod for mod in net.modules() if isinstance(mod, nn.modules.batchnorm._BatchNorm)]
+    for bn in bns:
+        bn.reset_running_stats()
+        bn.momentum = None  # cumulative average over the target batches
+    net.eval()
+    for bn in bns:
+        bn.train()
+    with torch.no_grad():
+        for lo in range(0, Z.shape[0], 256):
+            net(Z[lo : lo + 256])
+    for bn in bns:
+        bn.momentum = 0.1
+    net.eval()
+
+
 class _Ensemble(nn.Module):
     """Networks averaged in probability; the output is the log of the mean softmax (so that a
     softmax of it gives the mean probabilities back)."""
@@ -902,22 +925,83 @@ class _TorchWindowModel:
         m._target_stats(F)
         Z = torch.from_numpy(np.ascontiguousarray(m._apply_stats(F)))
         with _torch_settings(m.n_threads):
-            bns = [mod for mod in m.net_.modules() if isinstance(mod, nn.modules.batchnorm._BatchNorm)]
-            for bn in bns:
-                bn.reset_running_stats()
-                bn.momentum = None  # cumulative average over the target batches
-            m.net_.eval()
-            for bn in bns:
-                bn.train()
-            with torch.no_grad():
-                for lo in range(0, Z.shape[0], 256):
-                    m.net_(Z[lo : lo + 256])
-            for bn in bns:
-                bn.momentum = 0.1
-            m.net_.eval()
+            _adabn(m.net_, Z)
+        prior = getattr(self, "adaptation_", None)
+        if prior and prior.get("self_training"):  # a self-trained model keeps its record
+            m.adaptation_ = {**prior, "n_target_windows_adabn": int(X.shape[0])}
+        else:
+            m.adaptation_ = {
+                "method": "AdaBN: batch-norm statistics re-estimated on the target",
+                "n_target_windows": int(X.shape[0]),
+            }
+        return m
+
+    def self_trained(self, windows: Any) -> _TorchWindowModel:
+        """A copy adapted to a target domain by self-training on its own pseudo-labels.
+
+        Class-balanced self-training (after Zou et al., ECCV 2018), with the constants of
+        :data:`SELF_TRAINING`, fixed before any measurement: the model is first adapted with
+        AdaBN (:meth:`adapted`); then, in each round, every window of ``windows`` (unlabelled:
+        their labels, if any, are not read) is predicted and, of the windows predicted as a class,
+        the most confident ``portions[k]`` get that class as their label; the network is trained
+        for ``epochs`` epochs on those windows alone (target-only batches, so that batch norm keeps
+        the target's statistics; the model's own augmentation and mixup; Adam at ``lr_factor``
+        times the training learning rate; seeded), and at the end its batch-norm statistics are
+        re-estimated on all the windows. An ensemble's members are each trained on the ensemble's
+        labels.
+
+        The copy's weights are the target's: :meth:`adapted` on other recordings re-estimates its
+        batch norm only (``explain()`` says so).
+        """
+        m = self.adapted(windows)
+        X, meta = _check_windows(self.name, windows, self._META)
+        Z = torch.from_numpy(np.ascontiguousarray(m._apply_stats(m._features(X, meta))))
+        nets = list(m.net_.members) if isinstance(m.net_, _Ensemble) else [m.net_]
+        st = SELF_TRAINING
+        rng = np.random.default_rng([int(self.seed), 5])
+        loss_fn = (
+            nn.CrossEntropyLoss(label_smoothing=float(self.label_smoothing))
+            if self.label_smoothing
+            else nn.CrossEntropyLoss()
+        )
+        rounds = []
+        with _torch_settings(m.n_threads), torch.random.fork_rng(devices=[]):
+            torch.manual_seed(int(np.random.SeedSequence([int(self.seed), 5]).generate_state(1)[0]))
+            for portion in st["portions"]:
+                p = torch.softmax(m._logits(m.net_, Z).double(), dim=1).numpy()
+                pred, conf = p.argmax(axis=1), p.max(axis=1)
+                chosen = []
+                for c in np.unique(pred):
+                    idx = np.flatnonzero(pred == c)
+                    keep = int(math.ceil(float(portion) * idx.size))
+                    chosen.append(idx[np.argsort(-conf[idx], kind="stable")[:keep]])
+                sel = np.sort(np.concatenate(chosen))
+                labels = torch.from_numpy(pred.astype(np.int64))
+                for net in nets:
+                    opt = torch.optim.Adam(
+                        net.parameters(),
+                        lr=float(self.lr) * float(st["lr_factor"]),
+                        weight_decay=float(self.weight_decay),
+                    )
+                    for _ in range(int(st["epochs"])):
+                        m._epoch(net, opt, loss_fn, Z, labels, None, sel, rng)
+                rounds.append(
+                    {
+                        "portion": float(portion),
+                        "n_labelled": int(sel.size),
+                        "per_class": {
+                            str(m.classes_[c]): int((pred[sel] == c).sum()) for c in np.unique(pred[sel])
+                        },
+                    }
+                )
+            _adabn(m.net_, Z)
         m.adaptation_ = {
-            "method": "AdaBN: batch-norm statistics re-estimated on the target",
+            "method": f"self-training on the target's pseudo-labels ({len(rounds)} rounds, class-balanced "
+            f"portions {', '.join(f'{r:g}' for r in st['portions'])}, {st['epochs']} epochs each at "
+            f"{st['lr_factor']:g} x lr) after AdaBN, then AdaBN; its weights are the target's: adapted() "
+            "on other recordings re-estimates batch norm only",
             "n_target_windows": int(X.shape[0]),
+            "self_training": rounds,
         }
         return m
 
