@@ -386,3 +386,33 @@ def test_physics_presets_are_the_cli_choices():
     for cmd in (["simulate", "--help"], ["benchmark", "--help"], ["reproduce", "paper", "--help"]):
         out = CliRunner().invoke(main, cmd).output
         assert "[" + "|".join(PHYSICS) + "]" in out
+
+
+def test_kernel_bits_do_not_depend_on_which_kernel_a_cold_cache_compiles_first(tmp_path):
+    """Two processes with empty numba caches, one compiling the v1 kernel first and the other the v2
+    kernel first, give the same bits for both (the helpers the kernels share are inlined; before,
+    the first kernel compiled them for both and the v1 output moved by 1e-13 of its scale)."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, numpy as np\n"
+        "from frbd_data.physics.defects import Spall\n"
+        "from frbd_data.physics.simulator import Operating, model_for, simulate\n"
+        "out = {}\n"
+        "for p in sys.argv[2].split(','):\n"
+        "    out[p] = simulate('6203-2RS', Operating(), Spall('inner', 0.3, 0.4, 0.15), model_for(p),\n"
+        "                      0.05, 12000.0, 1).acceleration\n"
+        "np.save(sys.argv[1], np.array([out['v1'], out['v2']]))\n"
+    )
+    procs = []
+    for name, order in (("v1_first", "v1,v2"), ("v2_first", "v2,v1")):
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / f"numba_{name}")}
+        procs.append(
+            subprocess.Popen([sys.executable, "-c", code, str(tmp_path / f"{name}.npy"), order], env=env)
+        )
+    assert [p.wait(timeout=900) for p in procs] == [0, 0]
+    a, b = np.load(tmp_path / "v1_first.npy"), np.load(tmp_path / "v2_first.npy")
+    np.testing.assert_array_equal(a[0], b[0])  # v1
+    np.testing.assert_array_equal(a[1], b[1])  # v2

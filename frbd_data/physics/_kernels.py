@@ -66,7 +66,13 @@ def div_by(x, b, inv_b):
     return fma(r, inv_b, q)
 
 
-@njit(cache=True, error_model="numpy")
+# The helpers the v2 kernel shares with this one (spall_drop, table_index, shaft_angle, shaft_speed)
+# are inlined at numba IR level, so that each kernel compiles them with its own flags. Linked as
+# compiled functions they were compiled once per cache, by whichever kernel a process compiled first:
+# the v1 kernel's output then differed by 1e-13 of its scale (and the v2 kernel's, far more where a
+# chattering ball amplifies it) between a cache warmed by v1 and one warmed by v2 (measured on
+# 2026-12-17; tests/test_simulator_v2.py compiles both orders in fresh caches).
+@njit(cache=True, error_model="numpy", inline="always")
 def spall_drop(x_m, half_length_m, depth_m, edge_radius_m, radius_m):
     """Extra clearance of an arc-edged pit at arc length x from its centre (twin: defects.spall_drop_m)."""
     ax = abs(x_m)
@@ -80,7 +86,7 @@ def spall_drop(x_m, half_length_m, depth_m, edge_radius_m, radius_m):
     return v if v < depth_m else depth_m
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def table_index(n, x):
     """Index and weight of x in [-1, 1] on a uniform table of n points."""
     f = (x + 1.0) * 0.5 * (n - 1)
@@ -92,7 +98,7 @@ def table_index(n, x):
     return i, f - i
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def shaft_angle(t, omega_rad_s, ramp_s):
     """Shaft angle for a linear speed ramp from rest over ramp_s (0: constant speed)."""
     if ramp_s <= 0.0:
@@ -102,7 +108,7 @@ def shaft_angle(t, omega_rad_s, ramp_s):
     return omega_rad_s * (t - 0.5 * ramp_s)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def shaft_speed(t, omega_rad_s, ramp_s):
     if ramp_s <= 0.0 or t >= ramp_s:
         return omega_rad_s
