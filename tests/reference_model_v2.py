@@ -28,7 +28,7 @@ def reference_integrate_v2(
     phi_k, corr_k, lin_minv, q0, sens_w,
     omega_rad_s, ramp_s, cage_ratio, spin_ratio, cage0_rad,
     beta_cos, beta_sin, slip, slip_dt_s,
-    k_total, r0_m, a0_m, axial_m, kappa_tab, film_tab, cehl_tab, eta_over_omega,
+    k_total, r0_m, a0_m, axial_m, kappa_tab, film_tab, cehl_tab, eta_over_omega, eta_ball,
     n_outer, n_inner, i_outer, i_inner,
     def_type, def_cos, def_sin, def_half, def_depth, def_edge, def_ball, def_wincos,
     def_arc_radius, def_rx_outer, def_rx_inner, def_gate, def_phase, def_refcos,
@@ -70,10 +70,11 @@ def reference_integrate_v2(
     s_i = k_in ** (2 / 3) / (k_in ** (2 / 3) + k_out ** (2 / 3))
 
     def kv(delta, rate, k, c_film):
-        """a Kelvin-Voigt Hertz contact, structural damping at its tangent stiffness plus the film's"""
+        """a Kelvin-Voigt Hertz contact of a ball body, structural damping (eta_ball, the ball's loss
+        factor over a frequency) at its tangent stiffness plus the film's"""
         if delta <= 0:
             return 0.0
-        return max(0.0, k * delta**1.5 + (eta_over_omega * 1.5 * k * math.sqrt(delta) + c_film) * rate)
+        return max(0.0, k * delta**1.5 + (eta_ball * 1.5 * k * math.sqrt(delta) + c_film) * rate)
 
     def forces(t, y, start=False):
         xs, ys, vxs, vys = y[0], y[1], y[2], y[3]

@@ -250,6 +250,26 @@ def test_bad_ball_mass_options_raise_clear_errors():
     with pytest.raises(FrbdError, match="ball_mass must be true or false"):
         ModelOptions(ball_mass="yes")
     assert ModelOptions(ball_mass=True).uses_v2
+    with pytest.raises(FrbdError, match="ball_damping must be 'contact' or 'own_mode'"):
+        ModelOptions(ball_damping="viscous")
+
+
+def test_ball_damping_own_mode_damps_the_ball_by_the_loss_factor_by_hand():
+    """ball_damping="own_mode": the structural loss factor eta over the ball's own radial mode,
+    so dry (no film) the ball's damping ratio is eta / 2; the films' share is the same in both
+    settings; "contact" (default) is eta over omega_ext, omega_b / omega_ext times more."""
+    z = {}
+    for lub in ("dry", "grease"):
+        for mode in ("contact", "own_mode"):
+            opts = ModelOptions.v2("flexible", lub, ball_mass=True, ball_damping=mode)
+            res = simulate(B, Operating(), OUTER, opts, 0.02, 12_000, sensor=QUIET)
+            z[lub, mode] = res.metadata["physics_v2"]["ball_damping_ratio"]
+    eta = ModelOptions().structural_loss_factor
+    assert z["dry", "own_mode"] == pytest.approx(eta / 2, rel=1e-12)
+    assert z["grease", "own_mode"] - z["dry", "own_mode"] == pytest.approx(
+        z["grease", "contact"] - z["dry", "contact"], rel=1e-9
+    )
+    assert z["dry", "contact"] > 20 * z["dry", "own_mode"]  # 1.14 against 0.025 (docs/physics.md)
 
 
 def _every_ball_a_body(monkeypatch):
@@ -269,13 +289,22 @@ def _every_ball_a_body(monkeypatch):
     monkeypatch.setattr(sim, "_INTEGRATOR_V2", kernel)
 
 
-@pytest.mark.parametrize("lubrication, axial_load_n", [("dry", 0.0), ("grease", 0.0), ("grease", 60.0)])
-def test_ball_mass_kernel_matches_slow_reference_ode(monkeypatch, lubrication, axial_load_n):
+@pytest.mark.parametrize(
+    "lubrication, axial_load_n, ball_damping",
+    [
+        ("dry", 0.0, "contact"),
+        ("grease", 0.0, "contact"),
+        ("grease", 60.0, "contact"),
+        ("dry", 0.0, "own_mode"),
+    ],
+)
+def test_ball_mass_kernel_matches_slow_reference_ode(monkeypatch, lubrication, axial_load_n, ball_damping):
     """Balls 20x heavier than steel (a 2 kHz-lower radial mode and a 1.9 N centrifugal force, so
     that the ball's inertia shows in the loads): with every ball a body the kernel integrates the
     twin's equations to second order in the step; with its default of balls following their
     contacts away from a defect it stays within a few per cent (the quasi-static approximation).
-    Under an axial preload each ball moves along its contact line (the same equations in both)."""
+    Under an axial preload each ball moves along its contact line (the same equations in both).
+    With ``ball_damping="own_mode"`` (dry: the ball's mode damped by the loss factor alone) too."""
     from dataclasses import replace
 
     from reference_model_v2 import reference_integrate_v2
@@ -286,7 +315,9 @@ def test_ball_mass_kernel_matches_slow_reference_ode(monkeypatch, lubrication, a
         defects=Spall("outer", 0.3, 0.4, 0.05, angle_deg=15),
         duration_s=0.008, fs_hz=12_000, seed=0, outputs=True, sensor=QUIET,
     )  # fmt: skip
-    model = dict(multirate=True, ball_mass=True, cage="traction", unbalance_grade_mm_s=40.0)
+    model = dict(
+        multirate=True, ball_mass=True, cage="traction", unbalance_grade_mm_s=40.0, ball_damping=ball_damping
+    )
 
     def opts(m):
         dt = 1 / (m * 12_000)
@@ -303,11 +334,16 @@ def test_ball_mass_kernel_matches_slow_reference_ode(monkeypatch, lubrication, a
         return np.max(np.abs(getattr(a, name) - getattr(slow, name))) / np.max(np.abs(getattr(slow, name)))
 
     _every_ball_a_body(monkeypatch)
-    e8 = simulate(model=opts(8), **kw)
-    e16 = simulate(model=opts(16), **kw)
+    # a lightly damped ball (own_mode, dry: zeta 0.025) needs finer steps than an over-damped one
+    # for the same error (measured: loads 2.2 % at 16 steps, 0.46 % at 32, 0.11 % at 64)
+    coarse, fine = (8, 16) if ball_damping == "contact" else (32, 64)
+    e8 = simulate(model=opts(coarse), **kw)
+    e16 = simulate(model=opts(fine), **kw)
     for name in ("ball_load_n", "acceleration"):
-        assert err(e16, name) < 0.01, name
+        assert err(e16, name) < (0.01 if name == "ball_load_n" or ball_damping == "contact" else 0.03), name
         assert err(e16, name) < 0.4 * err(e8, name) + 1e-3, name  # second order, to the twin's 0.1 %
+    if ball_damping != "contact":
+        return
     # steel balls: the kernel's default (balls away from a defect follow their contacts) against
     # every ball a body, as above
     kw["bearing"] = B

@@ -193,6 +193,7 @@ class ModelConfig(_Strict):
     traction_limit: float | None = Field(_default(ModelOptions, "traction_limit"), gt=0, le=1)
     traction_slip_scale: float | None = Field(_default(ModelOptions, "traction_slip_scale"), gt=0, le=0.5)
     ball_mass: bool = _default(ModelOptions, "ball_mass")
+    ball_damping: Literal["contact", "own_mode"] = _default(ModelOptions, "ball_damping")
 
 
 class RigConfig(_Strict):
@@ -244,6 +245,7 @@ _HASH_OMITTED_DEFAULTS = {
             "traction_limit",
             "traction_slip_scale",
             "ball_mass",
+            "ball_damping",
         )
     },
     "rig": {"shaft_support_stiffness_n_m": _default(Rig, "shaft_support_stiffness_n_m")},

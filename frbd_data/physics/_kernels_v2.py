@@ -249,6 +249,7 @@ def _integrate_v2(
     film_tab,
     cehl_tab,
     eta_over_omega,
+    eta_ball,
     n_outer,
     n_inner,
     i_outer,
@@ -713,7 +714,7 @@ def _integrate_v2(
                         gap = 0.0
                     q_i, q_o, kt_i, kt_o, _ = _ball_contacts(
                         zb[j], vzb[j], h * inv_mb, ui, uo, dul + vo, vo, dri, dro,
-                        gap, k_in * kapf, k_out * kapf, eta_over_omega, 2.0 * c_ehl, fcl,
+                        gap, k_in * kapf, k_out * kapf, eta_ball, 2.0 * c_ehl, fcl,
                     )  # fmt: skip
                     fb[j] = q_i - q_o + fcl
                     if kt_i + kt_o > 0.0:

@@ -257,7 +257,10 @@ class ModelOptions:
     centrifugal force m_b (d_m/2) omega_cage^2 on it) while it is on or near a defect, where the
     multirate kernel refines the step; elsewhere it follows its contacts (quasi-static, with the
     centrifugal force split between them); under an axial load the ball moves along its contact
-    line (the contact angle of the massless ball's geometry)."""
+    line (the contact angle of the massless ball's geometry); ``ball_damping``: the structural
+    loss factor of a ball body's contacts over omega_ext as in the massless model ('contact',
+    default) or over the ball's own radial mode ('own_mode': eta_b k / omega_b, a loss factor's
+    viscous equivalent at the frequency it damps)."""
 
     races: str = "flexible"
     lubrication: str = "grease"
@@ -280,12 +283,15 @@ class ModelOptions:
     traction_limit: float | None = None
     traction_slip_scale: float | None = None
     ball_mass: bool = False
+    ball_damping: str = "contact"
 
     def __post_init__(self):
         if not isinstance(self.multirate, bool):
             raise FrbdError(f"multirate must be true or false, got {self.multirate!r}")
         if not isinstance(self.ball_mass, bool):
             raise FrbdError(f"ball_mass must be true or false, got {self.ball_mass!r}")
+        if self.ball_damping not in ("contact", "own_mode"):
+            raise FrbdError(f"ball_damping must be 'contact' or 'own_mode', got {self.ball_damping!r}")
         _finite("unbalance_grade_mm_s", self.unbalance_grade_mm_s, lo=0.0, hi=4000.0, unit=" mm/s")
         if self.unbalance_mass_kg is not None:
             _finite("unbalance_mass_kg", self.unbalance_mass_kg, lo=0.0, lo_open=True, unit=" kg")
@@ -951,15 +957,24 @@ def _ball_dynamics(b, op, opts, qs, step, cehl, eta_over_omega, fs_hz) -> dict |
     w_b = 2 * math.pi * f_hz
     mb = ball_mass_kg(b)
     # both contacts' structural damping at their tangent stiffness plus their film damping
-    # (each twice the series value cehl of the massless ball), in parallel on the ball
-    c = eta_over_omega * mb * w_b * w_b + 4.0 * float(np.max(cehl, initial=0.0))
+    # (each twice the series value cehl of the massless ball), in parallel on the ball; the
+    # structural part's loss factor over omega_ext (the massless model's, "contact") or over the
+    # ball's own mode ("own_mode")
+    eta_ball = opts.structural_loss_factor / w_b if opts.ball_damping == "own_mode" else eta_over_omega
+    c = eta_ball * mb * w_b * w_b + 4.0 * float(np.max(cehl, initial=0.0))
     zeta = c / (2.0 * mb * w_b)
     dt_rule = 1.0 / (step["m_rule"] * fs_hz)
     substeps = max(2, math.ceil(dt_rule * w_b / BALL_OMEGA_DT))
     # decay rate of the slower root (the contacts' dampers over-damp the mode: zeta > 1 at the
     # paper's case, structural damping tuned to the far lower omega_ext)
     sigma = w_b * (zeta - math.sqrt(zeta * zeta - 1.0)) if zeta > 1.0 else zeta * w_b
-    return {"f_hz": f_hz, "zeta": zeta, "substeps": substeps, "hold_s": BALL_DECAYS / sigma}
+    return {
+        "f_hz": f_hz,
+        "zeta": zeta,
+        "substeps": substeps,
+        "hold_s": BALL_DECAYS / sigma,
+        "eta_over_omega": eta_ball,
+    }
 
 
 def _run_v2(
@@ -1013,6 +1028,7 @@ def _run_v2(
         phi_k, corr_k, lin_minv, q0, sens_w,
         omega, op.ramp_s, cage_ratio, spin_ratio, -0.5 * math.pi, np.cos(beta), np.sin(beta), slip, slip_dt,
         bs.k_total, r0, a0, qs.axial_displacement_m, kappa, film, cehl, eta_over_omega,
+        eta_over_omega if ball is None else ball["eta_over_omega"],
         lin["n_outer"], lin["n_inner"], lin["i_outer"], lin["i_inner"],
         *defs, gate, phase, refcos,
         f_unb, 0.0, 0.5 * opts.settle_s, opts.runout_um * 1e-6, 0.0, k_sup, c_sup,
