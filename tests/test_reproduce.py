@@ -310,6 +310,32 @@ def test_benchmark_results_give_the_comparison(tmp_path):
     assert (tmp_path / "b.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_the_comparison_counts_a_difference_only_beyond_the_seed_spread(tmp_path):
+    """With seeds (accuracy_std), a neural network whose mean is higher within the summed spread
+    does not beat the rules, and grease helps only when its gain exceeds the summed spread."""
+    from classify.reproduce.paper import diagnosis_comparison
+
+    def run(nn_acc, nn_std, grease, g_std):
+        rows = [
+            ("sim_to_real", "rules", 0.77, 0.0),
+            ("sim_to_real", "forest", 0.80, 0.02),
+            ("sim_to_real", "cnn_envelope", nn_acc, nn_std),
+            ("ablation_flexible_grease", "forest", grease, g_std),
+            ("ablation_flexible_dry", "forest", 0.754, 0.02),
+        ]
+        res = [{"scenario": sc, "classifier": c, "accuracy": a, "accuracy_std": sd} for sc, c, a, sd in rows]
+        (tmp_path / "results.json").write_text(json.dumps({"results": res}))
+        return diagnosis_comparison(tmp_path).claims
+
+    within = run(0.774, 0.048, 0.787, 0.016)  # the full run of 5b5690d
+    assert [c.holds for c in within] == [True, True, False]
+    assert "within the seed spread" in within[0].why and "0.774 ± 0.048" in within[0].frbd
+    assert "not by more than the seed spread" in within[2].why
+    beyond = run(0.85, 0.01, 0.80, 0.01)
+    assert [c.holds for c in beyond] == [False, False, True]
+    assert "by more than the seed spread" in beyond[0].why
+
+
 def test_bad_physics_is_bad_usage(tmp_path):
     res = CliRunner().invoke(main, ["reproduce", "paper", "--out", str(tmp_path / "a"), "--physics", "v3"])
     assert res.exit_code == 2 and "Traceback" not in res.output and not (tmp_path / "a").exists()

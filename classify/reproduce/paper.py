@@ -1531,11 +1531,18 @@ def diagnosis_comparison(benchmark_dir: Path | None = None) -> Item:
     it.tables["sec3_3_benchmark"] = df.loc[keep, cols].reset_index(drop=True)
     piv = df[keep].pivot_table(index="scenario", columns="classifier", values="accuracy", aggfunc="first")
     it.tables["sec3_3_accuracy"] = piv.reset_index()
+    # the seed spread of each mean (0 where results.json has none: one seed, or the rules)
+    std = (
+        df[keep].pivot_table(index="scenario", columns="classifier", values="accuracy_std", aggfunc="first")
+        if "accuracy_std" in df.columns
+        else pd.DataFrame()
+    )
 
-    def best(scen: str, kind: str) -> tuple[float, str]:
-        """Best accuracy of 'rules', 'model' (trained non-neural) or 'neural' classifiers."""
+    def best(scen: str, kind: str) -> tuple[float, str, float]:
+        """Best mean accuracy of 'rules', 'model' (trained non-neural) or 'neural' classifiers, its
+        name and its seed std."""
         if scen not in piv.index:
-            return float("nan"), ""
+            return float("nan"), "", 0.0
         row = piv.loc[scen].dropna()
         pick = {
             "rules": [c == "rules" for c in row.index],
@@ -1544,43 +1551,56 @@ def diagnosis_comparison(benchmark_dir: Path | None = None) -> Item:
         }[kind]
         row = row[pick]
         if row.empty:
-            return float("nan"), ""
-        return float(row.max()), str(row.idxmax())
+            return float("nan"), "", 0.0
+        name = str(row.idxmax())
+        sd = std.at[scen, name] if scen in std.index and name in std.columns else 0.0
+        return float(row.max()), name, float(sd) if np.isfinite(sd) else 0.0
 
-    nn, nnn = best("sim_to_real", "neural")
+    def pm(a: float, sd: float) -> str:
+        return _fmt(a) + (f" ± {_fmt(sd)}" if sd else "")
+
+    # A difference counts only where it exceeds the two seed spreads summed (the benchmark's rule,
+    # docs/benchmark.md "Seeds"; with one seed, any difference)
+    nn, nnn, nsd = best("sim_to_real", "neural")
     for c, kind in ((c_rules, "rules"), (c_model, "model")):
-        a, n = best("sim_to_real", kind)
-        ok = bool(np.isfinite(a) and np.isfinite(nn) and a >= nn)
+        a, n, sd = best("sim_to_real", kind)
+        ok = bool(np.isfinite(a) and np.isfinite(nn) and not nn - a > sd + nsd)
         why = ""
         if not ok:
             why = (
                 "scenario sim_to_real or its classifiers are missing from results.json"
                 if not (np.isfinite(a) and np.isfinite(nn))
-                else "the neural network scores higher on the CWRU records in this benchmark"
+                else "the neural network scores higher on the CWRU records in this benchmark, by more than "
+                "the seed spread"
             )
+        elif nn > a:
+            why = "the neural network's mean is higher, within the seed spread"
         it.claim(
             c,
             p_nn,
             f"sim_to_real: {'rule-based' if kind == 'rules' else 'best model-based'} {n or 'none'} "
-            f"{_fmt(a)}, best neural {nnn or 'none'} {_fmt(nn)}",
+            f"{pm(a, sd)}, best neural {nnn or 'none'} {pm(nn, nsd)}",
             ok,
             why,
         )
     pairs = []
     for races in ("flexible", "rigid"):
-        g, gn = best(f"ablation_{races}_grease", "model")
-        d, dn = best(f"ablation_{races}_dry", "model")
-        pairs.append((races, g, gn, d, dn))
-    g, d = pairs[0][1], pairs[0][3]
-    ok2 = bool(np.isfinite(g) and np.isfinite(d) and g >= d)
-    rg, rd = pairs[1][1], pairs[1][3]
+        g, gn, gs = best(f"ablation_{races}_grease", "model")
+        d, dn, ds = best(f"ablation_{races}_dry", "model")
+        pairs.append((races, g, gn, gs, d, dn, ds))
+    _, g, _, gs, d, _, ds = pairs[0]
+    ok2 = bool(np.isfinite(g) and np.isfinite(d) and g - d > gs + ds)
+    rg, rd = pairs[1][1], pairs[1][4]
     rigid_note = ""
     if np.isfinite(rg) and np.isfinite(rd) and rd > rg:
         rigid_note = "; with rigid races the dry simulations score higher, so the effect is not general"
     it.claim(
         c_lub,
         p_lub,
-        "; ".join(f"{r}: grease {_fmt(gg)} ({gn}), dry {_fmt(dd)} ({dn})" for r, gg, gn, dd, dn in pairs)
+        "; ".join(
+            f"{r}: grease {pm(gg, ggs)} ({gn}), dry {pm(dd, dds)} ({dn})"
+            for r, gg, gn, ggs, dd, dn, dds in pairs
+        )
         + " (best model-based accuracy by training variant)",
         ok2,
         (
@@ -1590,6 +1610,8 @@ def diagnosis_comparison(benchmark_dir: Path | None = None) -> Item:
                 "the ablation scenarios are missing from results.json"
                 if not (np.isfinite(g) and np.isfinite(d))
                 else "training on the dry flexible-race simulations scores higher"
+                if d >= g
+                else "grease scores higher, but not by more than the seed spread"
             )
         ),
     )
