@@ -910,6 +910,10 @@ class _TorchWindowModel:
         labels, if any, are not read), and for ``cnn_envelope`` the per-order standardisation of
         the input too; the learned weights stay as trained on the source.
         """
+        return self._adabn_copy(windows)[0]
+
+    def _adabn_copy(self, windows: Any) -> tuple[_TorchWindowModel, torch.Tensor]:
+        """:meth:`adapted`'s copy and the target inputs it was adapted on (standardised features)."""
         import copy
 
         self._check_fitted()
@@ -934,7 +938,7 @@ class _TorchWindowModel:
                 "method": "AdaBN: batch-norm statistics re-estimated on the target",
                 "n_target_windows": int(X.shape[0]),
             }
-        return m
+        return m, Z
 
     def self_trained(self, windows: Any) -> _TorchWindowModel:
         """A copy adapted to a target domain by self-training on its own pseudo-labels.
@@ -953,9 +957,7 @@ class _TorchWindowModel:
         The copy's weights are the target's: :meth:`adapted` on other recordings re-estimates its
         batch norm only (``explain()`` says so).
         """
-        m = self.adapted(windows)
-        X, meta = _check_windows(self.name, windows, self._META)
-        Z = torch.from_numpy(np.ascontiguousarray(m._apply_stats(m._features(X, meta))))
+        m, Z = self._adabn_copy(windows)
         nets = list(m.net_.members) if isinstance(m.net_, _Ensemble) else [m.net_]
         st = SELF_TRAINING
         rng = np.random.default_rng([int(self.seed), 5])
@@ -1000,7 +1002,7 @@ class _TorchWindowModel:
             f"portions {', '.join(f'{r:g}' for r in st['portions'])}, {st['epochs']} epochs each at "
             f"{st['lr_factor']:g} x lr) after AdaBN, then AdaBN; its weights are the target's: adapted() "
             "on other recordings re-estimates batch norm only",
-            "n_target_windows": int(X.shape[0]),
+            "n_target_windows": int(Z.shape[0]),
             "self_training": rounds,
         }
         return m
