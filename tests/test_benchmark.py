@@ -1021,3 +1021,26 @@ def test_quick_real_splits_train_no_cnn_ensemble():
     full = _Runner(cfg, base, src, REPO, quick=False, progress=False, overwrite=False)
     assert full.params("cnn_envelope", "fault_size")["n_members"] == 5
     assert full.params("cnn_envelope").get("n_members", 1) == 1
+
+
+def _cache_seed(run, scen: str, seed: int) -> None:
+    from classify.models import classifiers as models
+
+    known = sorted(map(str, models.physics_features.rows))
+    run.seed_rows.setdefault((scen, "t", "c"), []).append({"seed": seed, "known": known})
+
+
+def test_workers_can_start_with_the_callers_physics_features():
+    """share_features: the workers' feature caches start with the rows of the calling process's
+    (the real records' features, computed once there); without it each worker starts empty."""
+    from classify.evaluation.benchmark import _FeatureCache, _map_seeds
+
+    tasks = [("x", 0), ("x", 1)]
+    with _FeatureCache() as cache:
+        cache.rows[("k",)] = np.zeros(2)
+        cache.names[("p",)] = ["a", "b"]
+        shared, alone = _FakeRun(quick=False, workers=2), _FakeRun(quick=False, workers=2)
+        _map_seeds(shared, _cache_seed, tasks, {}, share_features=True)
+        _map_seeds(alone, _cache_seed, tasks, {})
+    assert [r["known"] for r in shared.seed_rows[("x", "t", "c")]] == [["('k',)"], ["('k',)"]]
+    assert [r["known"] for r in alone.seed_rows[("x", "t", "c")]] == [[], []]

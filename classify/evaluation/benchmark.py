@@ -1473,22 +1473,74 @@ def _split_seed(
         )
 
 
-def _in_worker(run: _Runner, fn, args: tuple, kwargs: dict) -> tuple[dict, dict, tuple[int, int]]:
-    """``fn(run, *args, **kwargs)`` in a worker process, with a feature cache of its own; returns
-    the seed rows and timings it recorded and the cache's counts."""
+def _corpus_seed(
+    run: _Runner,
+    scenario: str,
+    seed: int,
+    corpus_path: Path,
+    *,
+    names: Sequence[str],
+    real: Sequence[Recording],
+    target: str,
+    extra: Mapping[str, Any],
+) -> None:
+    """The results of ``scenario`` for one seed: every classifier of ``names`` trained on the seed's
+    corpus at ``corpus_path`` and scored on ``real`` (the uncalibrated corpus, an ablation
+    variant's); ``extra`` goes into each result."""
+    t0 = time.perf_counter()
+    w = run.corpus_windows(corpus_path)
+    with run.bar(len(names), f"{scenario} seed {seed}") as bar:
+        for n in names:
+            bar.set_postfix_str(n)
+            t1 = time.perf_counter()
+            clf = run.make(n, seed).fit(w)
+            fit_s = time.perf_counter() - t1
+            ev = run.evaluate(clf, real)
+            run.add(
+                scenario,
+                n,
+                ev,
+                target=target,
+                seed=seed,
+                **extra,
+                n_train_windows=len(w),
+                fit_s=fit_s,
+                test_s=ev.wall_time_s,
+            )
+            bar.update()
+    run.timings[f"{scenario}_s{seed}"] = time.perf_counter() - t0
+
+
+def _in_worker(
+    run: _Runner, fn, args: tuple, kwargs: dict, known: tuple[dict, dict] | None = None
+) -> tuple[dict, dict, tuple[int, int]]:
+    """``fn(run, *args, **kwargs)`` in a worker process, with a feature cache of its own (holding
+    ``known``: rows and names of the calling process's cache); returns the seed rows and timings it
+    recorded and the cache's counts."""
     with _FeatureCache() as cache:
+        if known is not None:
+            cache.rows.update(known[0])
+            cache.names.update(known[1])
         fn(run, *args, **kwargs)
     return run.seed_rows, run.timings, (cache.hits, cache.misses)
 
 
-def _map_seeds(run: _Runner, fn, tasks: Sequence[tuple], kwargs: Mapping | Sequence[Mapping]) -> None:
+def _map_seeds(
+    run: _Runner,
+    fn,
+    tasks: Sequence[tuple],
+    kwargs: Mapping | Sequence[Mapping],
+    share_features: bool = False,
+) -> None:
     """``fn(run, *task, **kwargs)`` for every task (a seed's training and scoring; ``kwargs`` one
     mapping for every task or one per task), in worker processes when there are several tasks and
     cores (the config's ``workers``; null: every core), else here in order; ``--quick`` runs here
     in order (its fits are too short to pay for starting the workers). Each worker fits with the
     same classifier settings (the CNNs' own ``n_threads``, the feature models' single job) as a run
     here, and its results are merged in task order, so the results are those of a serial run, bit
-    for bit (tests/test_benchmark.py); only the wall time differs."""
+    for bit (tests/test_benchmark.py); only the wall time differs. With ``share_features`` the
+    workers start with this process's physics features (the real records', computed here by the
+    splits), instead of computing them again each."""
     each = [kwargs] * len(tasks) if isinstance(kwargs, Mapping) else list(kwargs)
     n_jobs = 1 if run.quick else min(len(tasks), run.cfg.workers or os.cpu_count() or 1)
     if n_jobs <= 1:
@@ -1500,12 +1552,14 @@ def _map_seeds(run: _Runner, fn, tasks: Sequence[tuple], kwargs: Mapping | Seque
     from classify.models import classifiers as models
 
     worker = run.for_worker()
+    here = models.physics_features
+    known = (here.rows, here.names) if share_features and isinstance(here, _FeatureCache) else None
     # the CNNs' OpenMP threads would spin between their parallel regions and take the other
     # worker's core: passive waiting in the workers (their scheduling, not their arithmetic)
     old = os.environ.get("OMP_WAIT_POLICY")
     os.environ["OMP_WAIT_POLICY"] = "PASSIVE"
     try:
-        jobs = (delayed(_in_worker)(worker, fn, t, kw) for t, kw in zip(tasks, each, strict=True))
+        jobs = (delayed(_in_worker)(worker, fn, t, kw, known) for t, kw in zip(tasks, each, strict=True))
         done = Parallel(n_jobs=n_jobs, backend="loky")(jobs)
     finally:
         if old is None:
@@ -1845,7 +1899,10 @@ def _execute(
     # normal_part, only the part of the normal record that did not calibrate the corpora
     real = real_by[primary]
     # the same corpus without the calibration: what the calibration is worth (primary target)
+    # (trained after the real splits, in one pool of workers with the ablation's seeds)
     unc = [n for n in s2r.uncalibrated if n in names and n != "rules"] if s2r.calibration else []
+    corpus_tasks: list[tuple] = []  # (scenario, seed, corpus path) of _corpus_seed
+    corpus_ctxs: list[dict] = []
     for seed in seeds if unc else []:
         t0 = time.perf_counter()
         unc_path = run.corpus(
@@ -1854,27 +1911,9 @@ def _execute(
             None,
             {**s2r.set, **s2r.uncalibrated_set, "seed": seed},
         )
-        unc_w = run.corpus_windows(unc_path)
-        with run.bar(len(unc), f"sim_to_real_uncalibrated seed {seed}") as bar:
-            for n in unc:
-                bar.set_postfix_str(n)
-                t1 = time.perf_counter()
-                clf = run.make(n, seed).fit(unc_w)
-                fit_s = time.perf_counter() - t1
-                ev = run.evaluate(clf, real)
-                run.add(
-                    "sim_to_real_uncalibrated",
-                    n,
-                    ev,
-                    target=primary,
-                    seed=seed,
-                    n_train_windows=len(unc_w),
-                    fit_s=fit_s,
-                    test_s=ev.wall_time_s,
-                )
-                bar.update()
-        del unc_w
-        run.timings[f"sim_to_real_uncalibrated_s{seed}"] = time.perf_counter() - t0
+        run.timings[f"simulate_sim_to_real_uncalibrated_s{seed}"] = time.perf_counter() - t0
+        corpus_tasks.append(("sim_to_real_uncalibrated", seed, unc_path))
+        corpus_ctxs.append(dict(names=unc, real=real, target=primary, extra={}))
 
     # real -> real (primary target)
     split_names = {
@@ -1953,38 +1992,38 @@ def _execute(
             base_set = abl.set if abl.config else {**s2r.set, **abl.set}
             variants = cfg.quick.ablation_variants if quick and cfg.quick.ablation_variants else abl.variants
             for variant in variants:
-                t0 = time.perf_counter()
                 races, lubrication = variant.split("_")
+                extra = {"races": races, "lubrication": lubrication}
                 for seed in seeds:
+                    t0 = time.perf_counter()
                     path = run.corpus(
                         f"ablation_{variant}_s{seed}",
                         base_cfg,
                         base_cal,
                         {**base_set, "model.races": races, "model.lubrication": lubrication, "seed": seed},
                     )
-                    w = run.corpus_windows(path)
-                    with run.bar(len(abl_names), f"ablation {variant} seed {seed}") as bar:
-                        for n in abl_names:
-                            t1 = time.perf_counter()
-                            clf = run.make(n, seed).fit(w)
-                            f_s = time.perf_counter() - t1
-                            ev = run.evaluate(clf, real)
-                            run.add(
-                                f"ablation_{variant}",
-                                n,
-                                ev,
-                                target=primary,
-                                seed=seed,
-                                races=races,
-                                lubrication=lubrication,
-                                n_train_windows=len(w),
-                                fit_s=f_s,
-                                test_s=ev.wall_time_s,
-                            )
-                            bar.update()
-                    del w
-                run.timings[f"ablation_{variant}"] = time.perf_counter() - t0
-            run.notes.append(ablation_note(run.aggregated(), variants, abl_names, primary))
+                    run.timings[f"simulate_ablation_{variant}_s{seed}"] = time.perf_counter() - t0
+                    corpus_tasks.append((f"ablation_{variant}", seed, path))
+                    corpus_ctxs.append(dict(names=abl_names, real=real, target=primary, extra=extra))
+    # the uncalibrated and ablation seeds: one pool, with the real records' features computed here
+    # once (as a serial run computes them at its first score) and handed to every worker
+    if corpus_tasks:
+        t0 = time.perf_counter()
+        from classify.models import classifiers as models
+
+        params = {}
+        for ctx in corpus_ctxs:
+            for n in ctx["names"]:
+                clf = run.make(n, seeds[0])
+                if hasattr(clf, "_feature_params"):
+                    p = clf._feature_params()
+                    params[repr(sorted(p.items()))] = p
+        for p in params.values():
+            models.physics_features(real_w_by[primary], **p)
+        _map_seeds(run, _corpus_seed, corpus_tasks, corpus_ctxs, share_features=True)
+        run.timings["sim_to_real_uncalibrated + ablation"] = time.perf_counter() - t0
+    if cfg.ablation.enabled and abl_names:
+        run.notes.append(ablation_note(run.aggregated(), variants, abl_names, primary))
 
     run.timings["total"] = time.perf_counter() - t_start
     results = run.aggregated()
