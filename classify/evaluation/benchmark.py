@@ -1539,8 +1539,8 @@ def _map_seeds(
     same classifier settings (the CNNs' own ``n_threads``, the feature models' single job) as a run
     here, and its results are merged in task order, so the results are those of a serial run, bit
     for bit (tests/test_benchmark.py); only the wall time differs. With ``share_features`` the
-    workers start with this process's physics features (the real records', computed here by the
-    splits), instead of computing them again each."""
+    workers start with this process's physics features (the real records', computed here
+    beforehand), instead of computing them again each."""
     each = [kwargs] * len(tasks) if isinstance(kwargs, Mapping) else list(kwargs)
     n_jobs = 1 if run.quick else min(len(tasks), run.cfg.workers or os.cpu_count() or 1)
     if n_jobs <= 1:
@@ -2012,12 +2012,11 @@ def _execute(
         from classify.models import classifiers as models
 
         params = {}
-        for ctx in corpus_ctxs:
-            for n in ctx["names"]:
-                clf = run.make(n, seeds[0])
-                if hasattr(clf, "_feature_params"):
-                    p = clf._feature_params()
-                    params[repr(sorted(p.items()))] = p
+        for n in dict.fromkeys(n for ctx in corpus_ctxs for n in ctx["names"]):
+            clf = run.make(n, seeds[0])
+            if hasattr(clf, "_feature_params"):
+                p = clf._feature_params()
+                params[repr(sorted(p.items()))] = p
         for p in params.values():
             models.physics_features(real_w_by[primary], **p)
         _map_seeds(run, _corpus_seed, corpus_tasks, corpus_ctxs, share_features=True)

@@ -731,11 +731,7 @@ class _TorchWindowModel:
         params = list(net.parameters()) + ([] if head is None else list(head.parameters()))
         opt = torch.optim.Adam(params, lr=float(self.lr), weight_decay=float(self.weight_decay))
         loss_fn = nn.CrossEntropyLoss()
-        train_loss = (
-            nn.CrossEntropyLoss(label_smoothing=float(self.label_smoothing))
-            if self.label_smoothing
-            else loss_fn
-        )
+        train_loss = self._training_loss()
         history: list[dict[str, float]] = []
         best_loss, best_epoch, best_state, bad = math.inf, 0, None, 0
         stop = "max_epochs"
@@ -774,6 +770,10 @@ class _TorchWindowModel:
             else "max_epochs (no validation split: one bearing per class)"
         )
         self.n_epochs_ = len(history)
+
+    def _training_loss(self) -> nn.Module:
+        """The training loss: cross-entropy, with ``label_smoothing`` when set (stateless)."""
+        return nn.CrossEntropyLoss(label_smoothing=float(self.label_smoothing or 0.0))
 
     def _epoch(self, net, opt, loss_fn, Zt, yt, Tt, tr, rng, head=None, epoch: int = 1) -> dict[str, float]:
         """One pass over the training rows ``tr`` in a random order: ``train_loss``, ``train_accuracy``
@@ -961,11 +961,7 @@ class _TorchWindowModel:
         nets = list(m.net_.members) if isinstance(m.net_, _Ensemble) else [m.net_]
         st = SELF_TRAINING
         rng = np.random.default_rng([int(self.seed), 5])
-        loss_fn = (
-            nn.CrossEntropyLoss(label_smoothing=float(self.label_smoothing))
-            if self.label_smoothing
-            else nn.CrossEntropyLoss()
-        )
+        loss_fn = self._training_loss()
         rounds = []
         with _torch_settings(m.n_threads), torch.random.fork_rng(devices=[]):
             torch.manual_seed(int(np.random.SeedSequence([int(self.seed), 5]).generate_state(1)[0]))
