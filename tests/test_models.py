@@ -257,6 +257,36 @@ def test_evaluate_recordings_with_a_model(fitted, tiny):
         evaluate_recordings(recs, classifier="forrest")
 
 
+@pytest.mark.parametrize("name", ["tree", "forest", "svm", "hybrid", "logistic", "mlp"])
+def test_batched_diagnosis_is_one_at_a_time_bit_for_bit(name, fitted, tiny):
+    """evaluate_recordings diagnoses a batch of recordings with one model call (rowwise_exact
+    models) or one call per recording's slice of one table of windows (the others): the same
+    probabilities, bit for bit, as each recording alone; a recording shorter than a window in the
+    batch is listed in its input position and the others are diagnosed."""
+    from dataclasses import replace as dc_replace
+
+    model = fitted[name]
+    recs = dataset_recordings(tiny)
+    short = dc_replace(recs[3], signal=recs[3].signal[:100], recording_id="too-short")
+    batch = [*recs[:5], short, *recs[5:]]
+
+    def rows(ev):
+        return [
+            (d.recording.recording_id, d.diagnosis.probabilities, d.diagnosis.window_labels)
+            for d in ev.results
+        ]
+
+    alone = [rows(evaluate_recordings([r], classifier=model, window_s=0.5))[0] for r in recs]
+    batched = evaluate_recordings(batch, classifier=model, window_s=0.5)
+    assert rows(batched) == alone
+    assert [(f.position, f.recording_id) for f in batched.failures] == [(5, "too-short")]
+    assert type(model).rowwise_exact is (name in ("tree", "forest", "svm", "hybrid"))
+    w = recording_windows(recs[:4], 0.5)  # one call on the windows of four recordings
+    if model.rowwise_exact:
+        single = np.vstack([model.predict_proba(recording_windows(r, 0.5)) for r in recs[:4]])
+        assert np.array_equal(model.predict_proba(w), single)
+
+
 def test_cli_train_evaluate_sim_and_errors(tiny, tmp_path):
     out = tmp_path / "tree.skops"
     res = run("train", "tree", tiny, "--out", out, "--window-s", 0.5, "--param", "max_depth=3", "--json")

@@ -35,7 +35,7 @@ from classify.features.windowing import windows_of
 from classify.models.rules import CLASSES, Diagnosis, EnvelopeRuleClassifier, RecordingAnalysis
 from frbd_data.errors import FrbdError, UnknownNameError
 from frbd_data.recordings.loaders import BATCH_ERRORS, LoadFailure, RecordingFailedError, failure_reason
-from frbd_data.recordings.recording import Recording
+from frbd_data.recordings.recording import Recording, Windows
 
 __all__ = [
     "CLASSIFIERS",
@@ -528,6 +528,24 @@ class ModelDiagnosis:
         }
 
 
+def _model_diagnosis(recording: Recording, model, proba: np.ndarray, window_s: float) -> RecordingDiagnosis:
+    """The diagnosis of one recording from its windows' class probabilities ``proba``."""
+    proba = np.asarray(proba, dtype=float)
+    classes = [str(c) for c in model.classes_]
+    labels = [classes[i] for i in np.argmax(proba, axis=1)]
+    mean = proba.mean(axis=0)
+    votes = {c: labels.count(c) for c in classes}
+    diag = ModelDiagnosis(
+        prediction=classes[int(np.argmax(mean))],
+        rule=str(model.name),
+        n_windows=len(proba),
+        votes=votes,
+        probabilities={c: float(v) for c, v in zip(classes, mean, strict=True)},
+        window_labels=tuple(labels),
+    )
+    return RecordingDiagnosis(recording, diag, None, float(window_s))
+
+
 def diagnose_recording_model(
     recording: Recording, model, *, window_s: float = WINDOW_S
 ) -> RecordingDiagnosis:
@@ -547,20 +565,56 @@ def diagnose_recording_model(
     if not isinstance(recording, Recording):
         raise TypeError(f"recording must be a Recording, got {type(recording).__name__}")
     w = recording_windows(recording, window_s)
-    proba = np.asarray(model.predict_proba(w), dtype=float)
-    classes = [str(c) for c in model.classes_]
-    labels = [classes[i] for i in np.argmax(proba, axis=1)]
-    mean = proba.mean(axis=0)
-    votes = {c: labels.count(c) for c in classes}
-    diag = ModelDiagnosis(
-        prediction=classes[int(np.argmax(mean))],
-        rule=str(model.name),
-        n_windows=len(w),
-        votes=votes,
-        probabilities={c: float(v) for c, v in zip(classes, mean, strict=True)},
-        window_labels=tuple(labels),
-    )
-    return RecordingDiagnosis(recording, diag, None, float(window_s))
+    return _model_diagnosis(recording, model, model.predict_proba(w), window_s)
+
+
+#: Samples of the recordings :func:`evaluate_recordings` diagnoses with one model call (a model's
+#: per-call cost, e.g. a forest's 200 trees, is paid once per batch instead of once per recording).
+_BATCH_SAMPLES = 4_000_000
+
+
+def diagnose_recordings_model(
+    recordings: Sequence[Recording], model, *, window_s: float = WINDOW_S
+) -> list[RecordingDiagnosis]:
+    """:func:`diagnose_recording_model` of every recording, the same bits, with one
+    ``predict_proba`` call on the windows of all of them when the model is ``rowwise_exact`` (a
+    window's probabilities do not depend on the other windows of the call; a model that looks at a
+    whole recording, the hybrid's rules prior, groups the windows by ``recording_id``). Other
+    models (a matrix product may sum in another order for another batch shape), recordings without
+    distinct, non-empty ids and recordings of several sampling rates are diagnosed one at a time.
+
+    Raises
+    ------
+    FrbdError
+        As :func:`diagnose_recording_model`, for the first recording that cannot be diagnosed.
+    """
+    from classify.features.windowing import recording_windows
+
+    recs = list(recordings)
+    for r in recs:
+        if not isinstance(r, Recording):
+            raise TypeError(f"recording must be a Recording, got {type(r).__name__}")
+    ids = [r.recording_id for r in recs]
+    if len(recs) < 2 or len({r.fs_hz for r in recs}) > 1 or not all(ids) or len(set(ids)) < len(ids):
+        return [diagnose_recording_model(r, model, window_s=window_s) for r in recs]
+    w = recording_windows(recs, window_s)  # one table of windows, not one per recording
+    n = int(round(window_s * recs[0].fs_hz))
+    ends = np.cumsum([r.n_samples // n for r in recs])
+    if ends[-1] != len(w):  # pragma: no cover - segment() cuts n_samples // n windows of each
+        raise FrbdError(f"{len(w)} windows of {len(recs)} recordings, expected {ends[-1]}")
+    starts = np.concatenate([[0], ends[:-1]])
+    if getattr(model, "rowwise_exact", False):
+        proba = np.asarray(model.predict_proba(w), dtype=float)
+    else:  # each recording's windows alone, as diagnose_recording_model gives them
+        parts = []
+        for a, b in zip(starts, ends, strict=True):
+            meta = w.meta.iloc[a:b].reset_index(drop=True)
+            meta.attrs = dict(w.meta.attrs)
+            parts.append(np.asarray(model.predict_proba(Windows(X=w.X[a:b], meta=meta)), dtype=float))
+        proba = np.concatenate(parts)
+    return [
+        _model_diagnosis(r, model, proba[a:b], window_s) for r, a, b in zip(recs, starts, ends, strict=True)
+    ]
 
 
 def evaluate_recordings(
@@ -581,7 +635,9 @@ def evaluate_recordings(
         What a batch loader returned (``errors="keep"``): a
         :class:`~frbd_data.recordings.loaders.LoadFailure` is listed as a failed recording. Read one
         at a time (a generator never has to fit in memory) unless ``resample_hz`` is 'auto', which
-        needs every rate first.
+        needs every rate first; a trained model diagnoses them in batches of about
+        :data:`_BATCH_SAMPLES` samples (:func:`diagnose_recordings_model`, the same bits as one at a
+        time).
     classifier : 'rules', EnvelopeRuleClassifier or a trained classify.models.WindowModel
         A trained model (:func:`classify.models.load_model`) decides each recording by the mean
         of its window probabilities; the names of the trainable classifiers are an error (train
@@ -654,8 +710,38 @@ def evaluate_recordings(
     from tqdm import tqdm
 
     t0 = time.perf_counter()
-    out: list[RecordingDiagnosis] = []
+    out: list[tuple[int, RecordingDiagnosis]] = []
     failures: list[RecordingFailure] = []
+    pending: list[tuple[int, Recording, Recording]] = []  # (position, as given, resampled): a model's batch
+
+    def failed(i: int, r: Recording, exc: Exception) -> None:
+        reason = failure_reason(exc)
+        if fail_fast:
+            raise RecordingFailedError(f"{_file_name(r)}: {reason}", r.source_file or r.recording_id) from exc
+        failures.append(
+            RecordingFailure.from_recording(r if keep_signals else r.without_samples(), reason, i)
+        )
+
+    def kept(rd: RecordingDiagnosis, q: Recording) -> RecordingDiagnosis:
+        return rd if keep_signals else replace(rd, recording=q.without_samples())
+
+    def flush() -> None:
+        if not pending:
+            return
+        try:
+            done = diagnose_recordings_model([q for _, _, q in pending], model, window_s=window_s)
+        except BATCH_ERRORS:
+            done = None  # one of them fails: each alone, so that only that one is listed
+        for k, (i, r, q) in enumerate(pending):
+            if done is not None:
+                out.append((i, kept(done[k], q)))
+                continue
+            try:
+                out.append((i, kept(diagnose_recording_model(q, model, window_s=window_s), q)))
+            except BATCH_ERRORS as exc:
+                failed(i, r, exc)
+        pending.clear()
+
     n_items = 0
     for i, r in enumerate(tqdm(items, desc="diagnosing", unit="rec", disable=not progress)):
         n_items += 1
@@ -663,25 +749,24 @@ def evaluate_recordings(
             raise TypeError(f"recordings must be Recording or LoadFailure objects, got {type(r).__name__}")
         if isinstance(r, LoadFailure):
             if fail_fast:
+                flush()  # the recordings before it first, as one at a time would
                 raise RecordingFailedError(r.error, r.source_file)
             failures.append(RecordingFailure.from_load(r, i))
             continue
         try:
             q = r.resample(target) if target is not None and r.fs_hz != target else r
-            if model is not None:
-                rd = diagnose_recording_model(q, model, window_s=window_s)
-            else:
-                rd = diagnose_recording(q, window_s=window_s, classifier=clf)
-            out.append(rd if keep_signals else replace(rd, recording=q.without_samples()))
+            if model is None:
+                out.append((i, kept(diagnose_recording(q, window_s=window_s, classifier=clf), q)))
+                continue
         except BATCH_ERRORS as exc:
-            reason = failure_reason(exc)
-            if fail_fast:
-                raise RecordingFailedError(
-                    f"{_file_name(r)}: {reason}", r.source_file or r.recording_id
-                ) from exc
-            failures.append(
-                RecordingFailure.from_recording(r if keep_signals else r.without_samples(), reason, i)
-            )
+            failed(i, r, exc)
+            continue
+        pending.append((i, r, q))
+        if fail_fast or sum(p[2].n_samples for p in pending) >= _BATCH_SAMPLES:
+            flush()  # with fail_fast one at a time: the first failure in input order stops
+    flush()
+    out.sort(key=lambda t: t[0])
+    failures.sort(key=lambda f: f.position)
     if not n_items:
         raise FrbdError("no recordings to evaluate")
     if model is not None:
@@ -703,7 +788,7 @@ def evaluate_recordings(
             "resample_hz": target,
             **{k: v for k, v in clf.get_params().items() if k not in ("fs_hz", "speed_rpm", "bearing")},
         }
-    return Evaluation(tuple(out), time.perf_counter() - t0, settings, tuple(failures))
+    return Evaluation(tuple(rd for _, rd in out), time.perf_counter() - t0, settings, tuple(failures))
 
 
 def adapted_to(model, recordings: Sequence[Recording], window_s: float, resample_hz: float | None):
@@ -718,12 +803,23 @@ def adapted_to(model, recordings: Sequence[Recording], window_s: float, resample
     usable = []
     for r in recordings:
         try:
-            q = r.resample(resample_hz) if resample_hz is not None and r.fs_hz != resample_hz else r
-            recording_windows(q, window_s)
+            usable.append(
+                r.resample(resample_hz) if resample_hz is not None and r.fs_hz != resample_hz else r
+            )
         except BATCH_ERRORS:
             continue
-        usable.append(q)
-    return model.adapted(recording_windows(usable, window_s)) if usable else model
+    try:  # every one at once; when that fails, only those that can be windowed alone
+        windows = recording_windows(usable, window_s) if usable else None
+    except BATCH_ERRORS:
+        ok = []
+        for q in usable:
+            try:
+                recording_windows(q, window_s)
+            except BATCH_ERRORS:
+                continue
+            ok.append(q)
+        windows = recording_windows(ok, window_s) if ok else None
+    return model.adapted(windows) if windows is not None else model
 
 
 def _is_rules_model(obj) -> bool:

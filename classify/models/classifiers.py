@@ -148,6 +148,10 @@ class WindowModel:
     name: ClassVar[str] = ""
     #: Allowed constructor parameters and their defaults.
     defaults: ClassVar[dict[str, Any]] = {}
+    #: True when a window's probabilities are the same bits whatever other windows share the
+    #: ``predict_proba`` call (trees, forests, libsvm: row by row). False where a matrix product
+    #: (BLAS, oneDNN) may sum in another order for another batch shape.
+    rowwise_exact: ClassVar[bool] = False
 
     def __init__(self, **params: Any) -> None:
         unknown = [k for k in params if k not in self.defaults]
@@ -434,6 +438,7 @@ class TreeModel(_FeatureModel):
     """A shallow decision tree (CART, Gini) on the physics features; its rules are printable."""
 
     name = "tree"
+    rowwise_exact = True
     defaults: ClassVar[dict[str, Any]] = _with_feature_defaults(
         {"max_depth": 4, "min_samples_leaf": 5, "class_weight": "balanced", "random_state": 0}
     )
@@ -514,6 +519,7 @@ class ForestModel(_FeatureModel):
     """Random forest on the physics features (a baseline)."""
 
     name = "forest"
+    rowwise_exact = True
     defaults: ClassVar[dict[str, Any]] = _with_feature_defaults(
         {
             "n_estimators": 200,
@@ -553,6 +559,7 @@ class SvmModel(_FeatureModel):
     ``ensemble=False``: one SVM fitted on all the data; ``SVC(probability=True)`` is deprecated)."""
 
     name = "svm"
+    rowwise_exact = True
     defaults: ClassVar[dict[str, Any]] = _with_feature_defaults(
         {"C": 1.0, "gamma": "scale", "class_weight": "balanced", "cv": 5, "random_state": 0}
     )
@@ -907,6 +914,11 @@ class SoftVote(WindowModel):
 
     def __repr__(self) -> str:
         return f"SoftVote([{', '.join(m.name for m in self.members)}])"
+
+    @property
+    def rowwise_exact(self) -> bool:  # type: ignore[override]
+        """Exact row by row when every member is."""
+        return all(getattr(m, "rowwise_exact", False) for m in self.members)
 
     def fit(self, windows: Windows, y=None) -> SoftVote:
         raise FrbdError("a soft vote is not trained: train its members, then build SoftVote(members)")
