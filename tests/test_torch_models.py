@@ -55,6 +55,26 @@ def test_torch_imported_only_by_the_model_module():
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
+def test_pair_max_is_torchs_max_pool_bit_for_bit():
+    """_MaxPool2 (the networks' pooling) gives nn.MaxPool1d(2)'s values and gradients exactly,
+    ties included (after a ReLU most pairs of zeros tie) and for odd lengths (the last sample
+    dropped)."""
+    from classify.models.neural import _MaxPool2
+
+    g = torch.Generator().manual_seed(0)
+    for shape in ((7, 3, 385), (64, 8, 384), (2, 1, 5)):
+        x = torch.randn(*shape, generator=g).relu().round(decimals=1)  # many exact ties
+        up = torch.randn(*shape[:-1], shape[-1] // 2, generator=g)
+        grads, outs = [], []
+        for pool in (torch.nn.MaxPool1d(2), _MaxPool2()):
+            xi = x.clone().requires_grad_()
+            y = pool(xi)
+            (y * up).sum().backward()
+            outs.append(y.detach())
+            grads.append(xi.grad)
+        assert torch.equal(outs[0], outs[1]) and torch.equal(grads[0], grads[1])
+
+
 @pytest.mark.parametrize("name", MODELS)
 def test_predict_shapes_labels_and_probabilities(fitted, windows, name):
     m = fitted[name]

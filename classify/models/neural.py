@@ -300,12 +300,22 @@ def order_envelope_spectra(
 
 
 # ---- networks ----------------------------------------------------------------------------
+class _MaxPool2(nn.Module):
+    """``nn.MaxPool1d(2)``, the same bits forward and backward (the gradient goes to the first
+    maximum of each pair), about 1.6x faster on the CPU for these small layers: a max over the
+    last axis of pairs instead of torch's pooling kernel. No parameters, so saved weights load."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        n = x.shape[-1] // 2
+        return x[..., : 2 * n].unflatten(-1, (n, 2)).max(dim=-1).values
+
+
 def _block(c_in: int, c_out: int, k: int, stride: int = 1, pad: int | None = None) -> list[nn.Module]:
     return [
         nn.Conv1d(c_in, c_out, k, stride=stride, padding=k // 2 if pad is None else pad),
         nn.BatchNorm1d(c_out),
         nn.ReLU(),
-        nn.MaxPool1d(2),
+        _MaxPool2(),
     ]
 
 
