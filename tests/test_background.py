@@ -177,3 +177,65 @@ def test_a_sweep_with_a_recorded_background(npy, tmp_path):
     a, b = open_dataset(out), open_dataset(out2)
     for i in range(2):
         assert np.array_equal(a.signal(i), b.signal(i))
+
+
+# ---- twins: a corpus and its recorded-background twin from one integration -----------------
+def test_twin_backgrounds_are_the_separate_simulations_bit_for_bit():
+    bg = 9.80665 * _background()
+    args = dict(duration_s=0.2, seed=4)
+    sensors = (Sensor(noise_std_m_s2=0.5), Sensor(noise_std_m_s2=0.5, unit="g"), Sensor(noise_std_m_s2=0))
+    for sensor in sensors:
+        synthetic = simulate("6205-2RS", sensor=sensor, **args).acceleration
+        recorded = simulate("6205-2RS", sensor=sensor, background=bg, **args).acceleration
+        both = simulate("6205-2RS", sensor=sensor, twin_backgrounds=(bg, None), **args)
+        assert np.array_equal(both.acceleration, synthetic)
+        assert np.array_equal(both.twins[0], recorded) and np.array_equal(both.twins[1], synthetic)
+        back = simulate("6205-2RS", sensor=sensor, background=bg, twin_backgrounds=(None,), **args)
+        assert np.array_equal(back.acceleration, recorded) and np.array_equal(back.twins[0], synthetic)
+    assert simulate("6205-2RS", **args).twins == ()
+
+
+def _contents(path):
+    from frbd_data.datasets.store import open_dataset, verify
+
+    assert verify(path).ok
+    man = json.loads((path / "manifest.json").read_text(encoding="utf-8"))
+    ds = open_dataset(path)
+    return (
+        man["content_hash"],
+        man["frbd"]["metadata_sha256"],
+        [ds.signal(i).tobytes() for i in range(len(ds))],
+    )
+
+
+def test_a_sweep_and_its_twin_are_the_two_separate_sweeps(npy, tmp_path):
+    bg = {"file": str(npy), "fs_hz": FS, "part": [0.0, 0.5]}
+    _, plain = parse_config(_config(None))
+    _, recorded = parse_config(_config(bg))
+    run_sweep(plain, tmp_path / "plain", workers=1)
+    run_sweep(recorded, tmp_path / "recorded", workers=1)
+    report = run_sweep(plain, tmp_path / "p2", workers=2, twins=[(recorded, tmp_path / "r2")])
+    assert report.status == "written" and [t.status for t in report.twins] == ["written"]
+    assert _contents(tmp_path / "p2") == _contents(tmp_path / "plain")
+    assert _contents(tmp_path / "r2") == _contents(tmp_path / "recorded")
+    assert _contents(tmp_path / "r2") != _contents(tmp_path / "p2")
+    # done: nothing to simulate; the twin lost: it alone is missing, written again, the same bits
+    again = run_sweep(plain, tmp_path / "p2", workers=1, twins=[(recorded, tmp_path / "r2")])
+    assert again.status == "complete" and again.twins[0].status == "complete"
+    shutil.rmtree(tmp_path / "r2")
+    redo = run_sweep(plain, tmp_path / "p2", workers=1, twins=[(recorded, tmp_path / "r2")])
+    assert redo.status == "complete" and redo.twins[0].status == "written"
+    assert redo.twins[0].parts_written == redo.n_parts
+    assert _contents(tmp_path / "r2") == _contents(tmp_path / "recorded")
+    assert _contents(tmp_path / "p2") == _contents(tmp_path / "plain")
+
+
+def test_a_twin_must_differ_only_by_its_background(npy, tmp_path):
+    bg = {"file": str(npy), "fs_hz": FS}
+    _, plain = parse_config(_config(None))
+    _, longer = parse_config(_config(bg, duration_s=0.2))
+    with pytest.raises(FrbdError, match="only by its background section; it differs in duration_s"):
+        run_sweep(plain, tmp_path / "a", workers=1, twins=[(longer, tmp_path / "b")])
+    with pytest.raises(FrbdError, match="one output folder each"):
+        run_sweep(plain, tmp_path / "a", workers=1, twins=[(plain, tmp_path / "a")])
+    assert not (tmp_path / "b").exists()

@@ -497,6 +497,12 @@ def test_recorded_background_corpus_on_the_quick_records(quick, tmp_path):
         assert recorded["config_sha256"] != plain["config_sha256"]
         # the synthetic corpus is the quick run's own (reused from its cache)
         assert plain["config_sha256"] == res["corpora"][f"sim_to_real_cwru_de_s{seed}"]["config_sha256"]
+        # the twin simulates the same cases with the same seeds: only its noise differs
+        seeds = [
+            json.loads((Path(c["path"]) / "manifest.json").read_text())["frbd"]["seeds"]
+            for c in (plain, recorded)
+        ]
+        assert seeds[0]["by_sim_index"] == seeds[1]["by_sim_index"]
     trees = load_classifier(tmp_path / "r" / "models" / "sim_to_real_cwru_de_tree.skops")
     logistic = load_classifier(tmp_path / "r" / "models" / "sim_to_real_cwru_de_logistic.skops")
     assert trees.training_["dataset"].endswith(f"sim_to_real_cwru_de_background_s{QUICK_SEEDS[0]}")
@@ -1106,3 +1112,33 @@ def test_workers_can_start_with_the_callers_physics_features():
         _map_seeds(alone, _cache_seed, tasks, {})
     assert [r["known"] for r in shared.seed_rows[("x", "t", "c")]] == [["('k',)"], ["('k',)"]]
     assert [r["known"] for r in alone.seed_rows[("x", "t", "c")]] == [[], []]
+
+
+def test_a_corpus_and_its_background_twin_are_simulated_together(tmp_path):
+    """_ensure_corpus with a twin: both missing, one sweep writes both (the twin 'simulated_with'
+    the first, 0 s of its own); both there, both reused; one lost, it alone is simulated again,
+    with the same bits."""
+    from classify.evaluation.benchmark import _ensure_corpus
+    from frbd_data.datasets.config import parse_config
+
+    x = np.random.default_rng(0).standard_normal(12000)
+    np.save(tmp_path / "healthy.npy", x)
+    cfg = {
+        "name": "twin",
+        "bearing": "6205-2RS",
+        "duration_s": 0.1,
+        "sensor": {"noise_std_m_s2": 0.4},
+        "sweep": {"axes": {"location": ["none", "outer"], "speed_rpm": [1797]}},
+    }
+    _, plain = parse_config(cfg)
+    _, recorded = parse_config({**cfg, "background": {"file": str(tmp_path / "healthy.npy"), "fs_hz": 12000}})
+    kw = dict(overwrite=False, workers=1, progress=False)
+    a, b = _ensure_corpus(plain, tmp_path / "a", twin=(recorded, tmp_path / "b"), **kw)
+    assert not a["reused"] and not b["reused"] and b["simulated_with"] == "a" and b["simulate_s"] == 0.0
+    digest = json.loads((tmp_path / "b" / "manifest.json").read_text())["content_hash"]
+    a2, b2 = _ensure_corpus(plain, tmp_path / "a", twin=(recorded, tmp_path / "b"), **kw)
+    assert a2["reused"] and b2["reused"]
+    shutil.rmtree(tmp_path / "b")
+    a3, b3 = _ensure_corpus(plain, tmp_path / "a", twin=(recorded, tmp_path / "b"), **kw)
+    assert a3["reused"] and not b3["reused"] and "simulated_with" not in b3
+    assert json.loads((tmp_path / "b" / "manifest.json").read_text())["content_hash"] == digest

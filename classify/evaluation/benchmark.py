@@ -934,11 +934,10 @@ def _corpus_spec(
     return spec
 
 
-def _ensure_corpus(spec, out: Path, *, overwrite: bool, workers: int | None, progress: bool) -> dict:
-    """Simulate ``spec`` into ``out`` or reuse it when it holds this config, written by this frbd
-    code, and verifies."""
+def _reusable(spec, out: Path, *, overwrite: bool) -> bool:
+    """``out`` holds ``spec``'s dataset, written by this frbd code, and verifies; a FrbdError when
+    it holds it from other code or broken, unless ``overwrite`` (then it is simulated again)."""
     from frbd_data.datasets.store import code_sha256, verify
-    from frbd_data.datasets.sweep import run_sweep
 
     man_file = out / "manifest.json"
     reused = False
@@ -964,21 +963,50 @@ def _ensure_corpus(spec, out: Path, *, overwrite: bool, workers: int | None, pro
                     f"simulated corpus '{out}' does not verify ({rep.problems[0]}); pass --overwrite to "
                     "simulate it again"
                 )
+    return reused
+
+
+def _ensure_corpus(
+    spec,
+    out: Path,
+    *,
+    overwrite: bool,
+    workers: int | None,
+    progress: bool,
+    twin: tuple[Any, Path] | None = None,
+) -> list[dict]:
+    """Simulate ``spec`` into ``out`` or reuse it when it holds this config, written by this frbd
+    code, and verifies; with ``twin`` (spec, folder: the same sweep with another background) the
+    twin too, from the same simulations when both are to be simulated. One info per corpus."""
+    from frbd_data.datasets.sweep import run_sweep
+
+    todo = [(spec, out), *([twin] if twin is not None else [])]
+    reused = [_reusable(sp, o, overwrite=overwrite) for sp, o in todo]
+    missing = [k for k, r in enumerate(reused) if not r]
     t0 = time.perf_counter()
-    if not reused:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        run_sweep(spec, out, workers=workers, overwrite=overwrite, progress=progress)
-    try:
-        n_signals = json.loads(man_file.read_text(encoding="utf-8")).get("n_signals")
-    except (OSError, ValueError):
-        n_signals = None
-    return {
-        "path": str(out),
-        "config_sha256": spec.config_sha256,
-        "n_signals": n_signals,
-        "reused": reused,
-        "simulate_s": time.perf_counter() - t0,
-    }
+    if missing:
+        first, *others = (todo[k] for k in missing)
+        for _, o in (first, *others):
+            o.parent.mkdir(parents=True, exist_ok=True)
+        run_sweep(first[0], first[1], workers=workers, overwrite=overwrite, progress=progress, twins=others)
+    wall = time.perf_counter() - t0
+    infos = []
+    for k, (sp, o) in enumerate(todo):
+        try:
+            n_signals = json.loads((o / "manifest.json").read_text(encoding="utf-8")).get("n_signals")
+        except (OSError, ValueError):
+            n_signals = None
+        info = {
+            "path": str(o),
+            "config_sha256": sp.config_sha256,
+            "n_signals": n_signals,
+            "reused": reused[k],
+        }
+        info["simulate_s"] = wall if missing and k == missing[0] else 0.0
+        if missing and k in missing[1:]:  # the twin: written from the same integrations
+            info["simulated_with"] = todo[missing[0]][1].name
+        infos.append(info)
+    return infos
 
 
 # ---- the run ----------------------------------------------------------------------------------
@@ -1200,33 +1228,64 @@ class _Runner:
         overrides: dict,
         background: Mapping[str, Any] | None = None,
     ) -> Path:
+        """The folder of the corpus ``name`` (simulated, or reused from the cache)."""
+        return self.corpora_of([(name, background)], config, calibration, overrides)[0]
+
+    def corpora_of(
+        self,
+        named: Sequence[tuple[str, Mapping[str, Any] | None]],
+        config: str,
+        calibration: str | None,
+        overrides: dict,
+    ) -> list[Path]:
+        """The folders of one corpus per (name, background) of ``named``: the same sweep with each
+        background (None: the synthetic noise); those to be simulated are twins, integrated once
+        (:func:`frbd_data.datasets.sweep.run_sweep`'s ``twins``), at most two of them."""
         over = {**physics_overrides(self.cfg.physics), **overrides}
         if self.quick:
             over.update(self.cfg.quick.set)
-        if self.cfg.physics != "v1":  # its own cache folder: a v1 corpus stays reusable
-            name = f"{name}_{self.cfg.physics}"
-        spec = _corpus_spec(
-            self.path(config), self.path(calibration) if calibration else None, over, self.source, background
-        )
-        for other in self.corpora.values():  # the same corpus under another name: simulate once
-            if other["config_sha256"] == spec.config_sha256:
-                self.corpora[name] = {**other, "same_as": other.get("same_as", other["name"]), "name": name}
-                return Path(other["path"])
+        cfg_path, cal_path = self.path(config), self.path(calibration) if calibration else None
+        paths: list[Path | None] = []
+        todo = []  # (index, name, spec, out)
         cache = self.path(self.cfg.cache) if self.cfg.cache else self.dir / "sims"
-        out = cache / name
-        info = _ensure_corpus(
-            spec, out, overwrite=self.overwrite, workers=self.cfg.workers, progress=self.progress
-        )
-        self.corpora[name] = {"name": name, "config": config, "calibration": calibration, "set": over, **info}
-        if spec.background is not None:
-            b = spec.background
-            self.corpora[name]["background"] = {
-                "file": Path(b.path).name,
-                "sha256": b.sha256,
-                "channel": b.channel,
-                "part": list(b.part),
-            }
-        return out
+        for name, background in named:
+            if self.cfg.physics != "v1":  # its own cache folder: a v1 corpus stays reusable
+                name = f"{name}_{self.cfg.physics}"
+            spec = _corpus_spec(cfg_path, cal_path, over, self.source, background)
+            same = [o for o in self.corpora.values() if o["config_sha256"] == spec.config_sha256]
+            if same:  # the same corpus under another name: simulate once
+                other = same[0]
+                self.corpora[name] = {**other, "same_as": other.get("same_as", other["name"]), "name": name}
+                paths.append(Path(other["path"]))
+                continue
+            todo.append((len(paths), name, spec, cache / name))
+            paths.append(None)
+        if len(todo) > 2:  # pragma: no cover - the benchmark asks for a corpus and its twin at most
+            raise FrbdError("at most a corpus and its twin are simulated together")
+        if todo:
+            (_, _, spec, out), *rest = todo
+            twin = (rest[0][2], rest[0][3]) if rest else None
+            infos = _ensure_corpus(
+                spec,
+                out,
+                overwrite=self.overwrite,
+                workers=self.cfg.workers,
+                progress=self.progress,
+                twin=twin,
+            )
+            for (i, name, sp, o), info in zip(todo, infos, strict=True):
+                entry = {"name": name, "config": config, "calibration": calibration, "set": over, **info}
+                if sp.background is not None:
+                    b = sp.background
+                    entry["background"] = {
+                        "file": Path(b.path).name,
+                        "sha256": b.sha256,
+                        "channel": b.channel,
+                        "part": list(b.part),
+                    }
+                self.corpora[name] = entry
+                paths[i] = o
+        return [p for p in paths if p is not None]
 
     def calibration_background(self, tname: str, target: TargetConfig, root: Path) -> dict:
         """The ``background`` section of a sweep that adds the calibration's healthy record: its
@@ -1852,20 +1911,15 @@ def _execute(
         bg = run.calibration_background(tname, t, root) if bg_names else None
         for seed in seeds:  # every seed's corpus first (parallel simulation), then the training
             t0 = time.perf_counter()
-            paths[seed] = run.corpus(
-                f"sim_to_real_{tname}_s{seed}", s2r.config, s2r.calibration, {**s2r.set, "seed": seed}
-            )
-            run.timings[f"simulate_sim_to_real_{tname}_s{seed}"] = time.perf_counter() - t0
-            if bg is not None:  # the same corpus with the recorded background
-                t0 = time.perf_counter()
-                bg_paths[seed] = run.corpus(
-                    f"sim_to_real_{tname}_background_s{seed}",
-                    s2r.config,
-                    s2r.calibration,
-                    {**s2r.set, "seed": seed},
-                    background=bg,
-                )
-                run.timings[f"simulate_sim_to_real_{tname}_background_s{seed}"] = time.perf_counter() - t0
+            named = [(f"sim_to_real_{tname}_s{seed}", None)]
+            if bg is not None:  # and the same corpus with the recorded background (its twin)
+                named.append((f"sim_to_real_{tname}_background_s{seed}", bg))
+            got = run.corpora_of(named, s2r.config, s2r.calibration, {**s2r.set, "seed": seed})
+            paths[seed] = got[0]
+            if bg is not None:
+                bg_paths[seed] = got[1]
+            label = "" if bg is None else " + background"
+            run.timings[f"simulate_sim_to_real_{tname}_s{seed}{label}"] = time.perf_counter() - t0
         if bg is not None:
             run.notes.append(
                 f"{tname}: {', '.join(bg_names)} trained on the corpus with the recorded background (the "
@@ -2351,11 +2405,14 @@ def report_markdown(out: Mapping) -> str:
         "|---|---:|---|---|---|",
     ]
     for name, c in out["corpora"].items():
-        how = (
-            f"same as {c['same_as']}"
-            if c.get("same_as")
-            else ("reused" if c["reused"] else f"simulated in {c['simulate_s']:.0f} s")
-        )
+        if c.get("same_as"):
+            how = f"same as {c['same_as']}"
+        elif c["reused"]:
+            how = "reused"
+        elif c.get("simulated_with"):
+            how = f"simulated with {c['simulated_with']} (the same integrations, its own noise)"
+        else:
+            how = f"simulated in {c['simulate_s']:.0f} s"
         lines.append(f"| {name} | {c.get('n_signals')} | {c['config_sha256'][:12]} | {how} | `{c['path']}` |")
     lines += [
         "",

@@ -64,7 +64,10 @@ messages, e.g. an edge radius larger than half the defect length), every case of
 the first simulation starts (:func:`frbd_data.datasets.sweep.expand`).
 
 ``config_sha256`` hashes the whole config (all defaults filled in, ``description`` left out) and
-the bearing's geometry; the signals' seeds are derived from it (:mod:`frbd_data.datasets.sweep`).
+the bearing's geometry; the signals' seeds and the random blocks' draws are derived from
+``seeds_sha256``, the same hash without the ``background`` section (:mod:`frbd_data.datasets.sweep`):
+a sweep with a recorded background simulates the same cases with the same seeds as the sweep
+without it, so the two differ by their noise alone.
 """
 
 from __future__ import annotations
@@ -519,6 +522,7 @@ class SweepSpec:
     base: Case
     blocks: tuple[Block, ...]
     config_sha256: str
+    seeds_sha256: str  # the hash the seeds derive from: config_sha256 without the background section
     config: Mapping = field(compare=False, repr=False)  # canonical JSON form of the config
     source: str = field(default="config", compare=False)
     _sections: Mapping = field(default=None, compare=False, repr=False)
@@ -935,6 +939,13 @@ def _build(cfg: SweepConfig, *, bearing=None, source="config", base_dir=None) ->
     else:
         canonical["background"].update(file=background.path, sha256=background.sha256)
     sha = config_sha256(canonical, bearing)
+    # the seeds: the same draws and signal seeds with any background (a recorded noise in place of
+    # the synthetic one changes the noise only: the corpus and its twin share every simulation)
+    seeds = (
+        sha
+        if background is None
+        else config_sha256({k: v for k, v in canonical.items() if k != "background"}, bearing)
+    )
     n_seg_samples = (
         int(round(cfg.duration_s * cfg.fs_hz))
         if cfg.segment_s is None
@@ -958,6 +969,7 @@ def _build(cfg: SweepConfig, *, bearing=None, source="config", base_dir=None) ->
         base=base,
         blocks=tuple(blocks),
         config_sha256=sha,
+        seeds_sha256=seeds,
         config=types.MappingProxyType(canonical),
         source=source,
         _sections=types.MappingProxyType(sections),

@@ -562,8 +562,10 @@ class DatasetWriter:
                 "n_failed_simulations": len(self.failed),
                 "failed_simulations": self.failed,
                 "seeds": {
-                    "scheme": "SeedSequence(int(config_sha256, 16), spawn_key=(0, sim_index))"
-                    ".generate_state(1, uint64) >> 1; block samples: spawn_key=(1, block)",
+                    "scheme": "SeedSequence(int(seeds_sha256, 16), spawn_key=(0, sim_index))"
+                    ".generate_state(1, uint64) >> 1; block samples: spawn_key=(1, block); seeds_sha256: "
+                    "config_sha256 without the background section",
+                    "seeds_sha256": spec.seeds_sha256,
                     "by_sim_index": [s.seed for s in self.sims],
                 },
                 "column_notes": notes,

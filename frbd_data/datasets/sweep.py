@@ -6,10 +6,13 @@ or lhs block draws ``samples`` points of its range and choices axes for every gr
 generator seeded by the config; every case is repeated ``replicates`` times. Simulation ``i``
 gets the seed
 
-    SeedSequence(entropy=int(config_sha256, 16), spawn_key=(0, i)).generate_state(1, uint64) >> 1
+    SeedSequence(entropy=int(seeds_sha256, 16), spawn_key=(0, i)).generate_state(1, uint64) >> 1
 
 and block ``b`` draws its samples from ``SeedSequence(entropy, spawn_key=(1, b))``: seeds depend
-on the config alone, never on the worker that runs a signal or on the time.
+on the config alone, never on the worker that runs a signal or on the time. ``seeds_sha256`` is
+the ``config_sha256`` of the config without its ``background`` section (the same as
+``config_sha256`` when there is none): a corpus with a recorded background and the corpus without
+it simulate the same cases with the same seeds (twins, see :func:`run_sweep`).
 
 Execution (:func:`run_sweep`) splits the simulations into parts of ``part_size`` consecutive
 simulations (``signals/part-00000.parquet``, ...); a part is one task. Each worker simulates its
@@ -40,6 +43,7 @@ pools would only spin.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 import math
@@ -47,7 +51,8 @@ import os
 import threading
 import time
 import uuid
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -78,9 +83,10 @@ class SimulationSpec:
     case: Case
 
 
-def signal_seed(config_sha256: str, index: int) -> int:
-    """Seed of simulation ``index``: a 63-bit integer from the config hash (see module doc)."""
-    ss = np.random.SeedSequence(int(config_sha256, 16), spawn_key=(0, int(index)))
+def signal_seed(seeds_sha256: str, index: int) -> int:
+    """Seed of simulation ``index``: a 63-bit integer from the config's ``seeds_sha256`` (see the
+    module doc)."""
+    ss = np.random.SeedSequence(int(seeds_sha256, 16), spawn_key=(0, int(index)))
     return int(ss.generate_state(1, np.uint64)[0] >> np.uint64(1))
 
 
@@ -100,7 +106,7 @@ def _block_cases(spec: SweepSpec, block) -> list[tuple[tuple[str, Any], ...]]:
             )
         return out
     rng = np.random.default_rng(
-        np.random.SeedSequence(int(spec.config_sha256, 16), spawn_key=(1, block.index))
+        np.random.SeedSequence(int(spec.seeds_sha256, 16), spawn_key=(1, block.index))
     )
     engine = None
     if block.method == "lhs":
@@ -165,7 +171,7 @@ def expand(spec: SweepSpec) -> list[SimulationSpec]:
                         case_index=ci,
                         replicate=rep,
                         overrides=overrides,
-                        seed=signal_seed(spec.config_sha256, i),
+                        seed=signal_seed(spec.seeds_sha256, i),
                         case=case,
                     )
                 )
@@ -426,13 +432,16 @@ def _failure_record(sim: SimulationSpec, reason: str) -> dict:
     }
 
 
-def simulate_part(payload: str, out: str, part: int, fail_fast: bool = False) -> dict:
+def simulate_part(
+    payload: str, out: str, part: int, fail_fast: bool = False, twins: tuple[tuple[str, str], ...] = ()
+) -> dict:
     """Simulate part ``part`` of a sweep and write it into ``out`` (run by a worker).
 
     A simulation that raises is recorded in the part (see the module doc) and the others are
-    written; with ``fail_fast`` it raises :class:`SimulationFailedError` instead. Returns the
-    part's summary (file name, checksum, bytes, rows, ``n_failed`` and ``n_failed_signals``): no
-    samples.
+    written; with ``fail_fast`` it raises :class:`SimulationFailedError` instead. ``twins``:
+    (payload, folder) of the sweep's twins (:func:`run_sweep`), whose part is written from the
+    same simulations with their own noise. Returns the part's summary (file name, checksum,
+    bytes, rows, ``n_failed`` and ``n_failed_signals``): no samples.
     """
     from frbd_data.datasets.store import write_part
     from frbd_data.physics.simulator import simulate
@@ -441,8 +450,13 @@ def simulate_part(payload: str, out: str, part: int, fail_fast: bool = False) ->
     chunk = sims[part * spec.part_size : (part + 1) * spec.part_size]
     if not chunk:
         raise FrbdError(f"part {part} is beyond the sweep's {len(sims)} simulations")
-    rows, signals, failed = [], [], []
+    twin_specs = [_plan_from_payload(p)[0] for p, _ in twins]
+    outs = [(spec, Path(out)), *((t, Path(o)) for t, (_, o) in zip(twin_specs, twins, strict=True))]
+    rows: list[list] = [[] for _ in outs]
+    signals: list[list] = [[] for _ in outs]
+    failed = []
     background = None if spec.background is None else spec.background.signal(spec.fs_hz)
+    twin_bgs = tuple(None if t.background is None else t.background.signal(t.fs_hz) for t in twin_specs)
     for sim in chunk:
         c = sim.case
         try:
@@ -457,19 +471,25 @@ def simulate_part(payload: str, out: str, part: int, fail_fast: bool = False) ->
                 rig=c.rig,
                 sensor=c.sensor,
                 background=background,
+                twin_backgrounds=twin_bgs,
             )
-            r, s = signal_rows(spec, sim, result, len(sims))
+            results = [result, *(replace(result, acceleration=x, twins=()) for x in result.twins)]
+            made = [signal_rows(sp, sim, res, len(sims)) for (sp, _), res in zip(outs, results, strict=True)]
         except Exception as exc:  # noqa: BLE001 - one case never stops a sweep (recorded with its type)
             if fail_fast:
                 raise SimulationFailedError(f"{_where(sim)}: {_reason(exc)}") from None
             failed.append(_failure_record(sim, _reason(exc)))
             _report(spec.n_segments)
             continue
-        rows += r
-        signals += s
-        _report(len(r))
-    info = write_part(Path(out), part, rows, signals, spec.rows_per_row_group, spec.config_sha256, failed)
-    return {**info, "n_failed_signals": len(failed) * spec.n_segments}
+        for k, (r, s) in enumerate(made):
+            rows[k] += r
+            signals[k] += s
+        _report(len(made[0][0]))
+    infos = [
+        write_part(o, part, rows[k], signals[k], sp.rows_per_row_group, sp.config_sha256, failed)
+        for k, (sp, o) in enumerate(outs)
+    ]
+    return {**infos[0], "n_failed_signals": len(failed) * spec.n_segments}
 
 
 # ---- executors --------------------------------------------------------------------------
@@ -544,7 +564,9 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
-def _run_local(payload: str, out: Path, todo: list[int], workers: int, bar, fail_fast: bool = False) -> None:
+def _run_local(
+    payload: str, out: Path, todo: list[int], workers: int, bar, fail_fast: bool = False, twins: tuple = ()
+) -> None:
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
@@ -566,7 +588,7 @@ def _run_local(payload: str, out: Path, todo: list[int], workers: int, bar, fail
             initargs=(queue, os.getpid()),
         )
         try:
-            pending = {ex.submit(simulate_part, payload, str(out), p, fail_fast) for p in todo}
+            pending = {ex.submit(simulate_part, payload, str(out), p, fail_fast, twins) for p in todo}
             while pending:
                 done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
                 drain()
@@ -594,7 +616,9 @@ def _local_cluster_size(address: str) -> int | None:
     return int(n)
 
 
-def _run_dask(address: str, payload: str, out: Path, todo: list[int], bar, fail_fast: bool = False) -> None:
+def _run_dask(
+    address: str, payload: str, out: Path, todo: list[int], bar, fail_fast: bool = False, twins: tuple = ()
+) -> None:
     n_local = _local_cluster_size(address)
     try:
         from distributed import Client, LocalCluster, as_completed
@@ -619,7 +643,14 @@ def _run_dask(address: str, payload: str, out: Path, todo: list[int], bar, fail_
         run = uuid.uuid4().hex[:8]
         futures = [
             client.submit(
-                simulate_part, payload, str(out), p, fail_fast, key=f"frbd-part-{p:05d}-{run}", pure=False
+                simulate_part,
+                payload,
+                str(out),
+                p,
+                fail_fast,
+                twins,
+                key=f"frbd-part-{p:05d}-{run}",
+                pure=False,
             )
             for p in todo
         ]
@@ -652,6 +683,7 @@ class SweepReport:
     bytes: int
     status: str  # "written", "resumed" or "complete" (nothing to do)
     failed: tuple[dict, ...] = ()  # simulations that raised: sim_index, block, case_index, ..., error
+    twins: tuple[SweepReport, ...] = ()  # run_sweep(twins=...): what was done for each twin
 
     @property
     def n_failed(self) -> int:
@@ -670,6 +702,7 @@ def run_sweep(
     progress: bool | None = None,
     calibration=None,
     fail_fast: bool = False,
+    twins: Sequence[tuple[SweepSpec, Any]] = (),
 ) -> SweepReport:
     """Run a sweep into the dataset folder ``out`` (resuming an interrupted run).
 
@@ -685,6 +718,11 @@ def run_sweep(
     progress : progress bar on stderr; None: only on a terminal
     fail_fast : stop at the first simulation that raises (:class:`SimulationFailedError`) instead
         of recording it and going on
+    twins : (spec, folder) pairs of sweeps that differ from this one only by their ``background``
+        section (the same simulations with another noise: a recorded background, or the synthetic
+        noise): each simulation is integrated once and written, with each one's noise, into every
+        folder. Every dataset is the one its own run_sweep would write, bit for bit; a part missing
+        from any of them is simulated for all (rewriting the same bytes in the others).
 
     Returns
     -------
@@ -727,12 +765,22 @@ def run_sweep(
         p: len(sims[p * spec.part_size : (p + 1) * spec.part_size]) * spec.n_segments for p in range(n_parts)
     }
     out = Path(out)
-    with DatasetWriter(out, spec, sims, overwrite=overwrite) as writer:
-        if writer.status == "complete":
-            return SweepReport(
-                out, writer.n_signals, len(sims), n_parts, 0, n_parts, 0.0, writer.bytes(), "complete"
-            )
-        todo = [p for p in range(n_parts) if p not in writer.done]
+    twins = [(_twin_spec(spec, t), Path(o)) for t, o in twins]
+    if len({out.resolve(), *(o.resolve() for _, o in twins)}) < len(twins) + 1:
+        raise FrbdError("a sweep and its twins need one output folder each")
+    with contextlib.ExitStack() as stack:
+        writer = stack.enter_context(DatasetWriter(out, spec, sims, overwrite=overwrite))
+        twin_writers = [stack.enter_context(DatasetWriter(o, t, sims, overwrite=overwrite)) for t, o in twins]
+        writers = [writer, *twin_writers]
+        if all(w.status == "complete" for w in writers):
+            reports = [
+                SweepReport(w.out, w.n_signals, len(sims), n_parts, 0, n_parts, 0.0, w.bytes(), "complete")
+                for w in writers
+            ]
+            return replace(reports[0], twins=tuple(reports[1:]))
+        # the datasets still to write: the first is simulated with its noise, the others as its twins
+        active = [w for w in writers if w.status != "complete"]
+        todo = [p for p in range(n_parts) if any(p not in w.done for w in active)]
         total = sum(sizes.values())
         with tqdm(
             total=total,
@@ -743,22 +791,54 @@ def run_sweep(
             smoothing=0.1,
         ) as bar:
             if todo:
-                payload = _payload(spec)
+                first, *rest = active
+                payload = _payload(first.spec)
+                twin_args = tuple((_payload(w.spec), str(w.out)) for w in rest)
                 if scheduler is not None:
-                    _run_dask(scheduler, payload, out, todo, bar, fail_fast)
+                    _run_dask(scheduler, payload, first.out, todo, bar, fail_fast, twin_args)
                 else:
-                    _run_local(payload, out, todo, workers or default_workers(), bar, fail_fast)
-        writer.finalize(column_notes(spec))
-        status = "resumed" if writer.done else "written"
-        return SweepReport(
-            out,
-            writer.n_signals,
-            len(sims),
-            n_parts,
-            len(todo),
-            n_parts - len(todo),
-            time.perf_counter() - t0,
-            writer.bytes(),
-            status,
-            tuple(writer.failed),
+                    _run_local(
+                        payload, first.out, todo, workers or default_workers(), bar, fail_fast, twin_args
+                    )
+        reports = []
+        for w in writers:
+            if w.status == "complete":
+                reports.append(
+                    SweepReport(
+                        w.out, w.n_signals, len(sims), n_parts, 0, n_parts, 0.0, w.bytes(), "complete"
+                    )
+                )
+                continue
+            w.finalize(column_notes(w.spec))
+            reports.append(
+                SweepReport(
+                    w.out,
+                    w.n_signals,
+                    len(sims),
+                    n_parts,
+                    len(todo),
+                    n_parts - len(todo),
+                    time.perf_counter() - t0,
+                    w.bytes(),
+                    "resumed" if w.done else "written",
+                    tuple(w.failed),
+                )
+            )
+        return replace(reports[0], twins=tuple(reports[1:]))
+
+
+def _twin_spec(spec: SweepSpec, twin) -> SweepSpec:
+    """``twin`` (a SweepSpec) checked to be ``spec`` but for its ``background`` section."""
+    if not isinstance(twin, SweepSpec):
+        raise FrbdError(f"a twin is a built SweepSpec, got {type(twin).__name__}")
+
+    def rest(s: SweepSpec) -> dict:
+        return {k: v for k, v in dict(s.config).items() if k != "background"}
+
+    if rest(twin) != rest(spec) or twin.bearing.to_dict() != spec.bearing.to_dict():
+        diff = sorted(k for k in {*rest(twin), *rest(spec)} if rest(twin).get(k) != rest(spec).get(k))
+        raise FrbdError(
+            "a twin sweep may differ from its sweep only by its background section; it differs in "
+            + (", ".join(diff) or "its bearing")
         )
+    return twin

@@ -375,6 +375,8 @@ class SimulationResult:
     cage_speed_rad_s: np.ndarray | None = None  # (n,)
     film_profile: dict | None = None  # grease only: angle_deg from the load-zone centre, inner_m, outer_m
     shaft_displacement_m: np.ndarray | None = None  # (n, 2)
+    #: with ``twin_backgrounds``: the same signal with each twin's noise in place of this one's
+    twins: tuple[np.ndarray, ...] = ()
 
     @property
     def time_s(self) -> np.ndarray:
@@ -1066,6 +1068,7 @@ def simulate(
     sensor: Sensor | None = None,
     outputs: bool = False,
     background: np.ndarray | None = None,
+    twin_backgrounds: tuple[np.ndarray | None, ...] = (),
 ) -> SimulationResult:
     """Simulate the vibration of a ball bearing.
 
@@ -1085,6 +1088,12 @@ def simulate(
         A recorded background at ``fs_hz`` in m/s^2 (a healthy recording of the machine: its
         shaft lines, tones and bursts, which Gaussian noise does not have) used instead of the
         sensor's synthetic noise; see :func:`recorded_noise`. ``noise_std_m_s2`` 0 adds none.
+    twin_backgrounds : tuple of (1-D array or None), optional
+        Noises for twins of the signal, integrated once: ``twins[k]`` of the result is, bit for
+        bit, the ``acceleration`` of the same call with ``background=twin_backgrounds[k]`` (None:
+        the synthetic noise), each drawn from its own copy of the noise stream. A corpus and its
+        recorded-background twin cost one simulation (:func:`frbd_data.datasets.sweep.run_sweep`'s
+        ``twins``).
 
     Returns
     -------
@@ -1177,7 +1186,8 @@ def simulate(
 
     # ---- random streams (independent children of one seed)
     ss = np.random.SeedSequence(int(seed))
-    rng_slip, rng_noise, rng_wander, rng_spin = (np.random.default_rng(s) for s in ss.spawn(4))
+    streams = ss.spawn(4)
+    rng_slip, rng_noise, rng_wander, rng_spin = (np.random.default_rng(s) for s in streams)
     tail = 64.0 / fs_hz
     t_total = opts.settle_s + duration_s + tail
     n_steps = int(round(t_total * f_int))
@@ -1256,13 +1266,19 @@ def simulate(
     sig = _transfer_decimate(acc, sections, m, i0, n_out)  # only the kept samples
     if sensor.gain != 1.0:
         sig = sig * sensor.gain
-    if sensor.noise_std_m_s2 > 0:
-        if background is None:
-            sig = sig + _noise(rng_noise, sensor, sig.shape[0], fs_hz)
-        else:
-            sig = sig + recorded_noise(rng_noise, sensor, sig.shape[0], fs_hz, background)
-    if sensor.unit == "g":
-        sig = sig / G
+
+    def measured(clean: np.ndarray, bg: np.ndarray | None, rng) -> np.ndarray:
+        """The sensor's reading: ``clean`` plus the noise (``bg`` recorded, None synthetic)."""
+        out = clean
+        if sensor.noise_std_m_s2 > 0:
+            if bg is None:
+                out = clean + _noise(rng, sensor, clean.shape[0], fs_hz)
+            else:
+                out = clean + recorded_noise(rng, sensor, clean.shape[0], fs_hz, bg)
+        return out / G if sensor.unit == "g" else out
+
+    twins = tuple(measured(sig, bg, np.random.default_rng(streams[1])) for bg in twin_backgrounds)
+    sig = measured(sig, background, rng_noise)
     freqs = b.frequencies(op.speed_rpm)
     meta = {
         "bearing": b,
@@ -1307,7 +1323,9 @@ def simulate(
             shaft_displacement_m=rec_shaft[j0 : j0 + n_out],
             film_profile=film_detail,
         )
-    return SimulationResult(acceleration=sig, fs_hz=fs_hz, unit=sensor.unit, metadata=meta, **extra)
+    return SimulationResult(
+        acceleration=sig, fs_hz=fs_hz, unit=sensor.unit, metadata=meta, twins=twins, **extra
+    )
 
 
 _FAULT_TYPE = {"inner": "inner", "outer": "outer", "ball": "rolling_element"}
