@@ -43,9 +43,10 @@ classifiers:                       # name: parameters (classify.models defaults 
 # --target-fs 12000 --part 0 0.5 --randomise`) and the same domain-randomised corpus
 # (configs/cwru_dr.yaml: every range and its reason is written there). The first target is
 # primary: the real-to-real splits, the noise, the uncalibrated comparison and the ablation run on it.
-# The CNNs train on the same corpus with a recorded background: the simulated bearing plus a
-# segment of the calibration's healthy record (its calibrated first half, the target's channel) in
-# place of the synthetic noise; the feature models keep the synthetic noise. Chosen on the drive
+# The CNNs train on the same corpus with a recorded background: the same simulations (its twin:
+# the same cases and seeds, integrated once) with a segment of the calibration's healthy record
+# (its calibrated first half, the target's channel) in place of the synthetic noise; the feature
+# models keep the synthetic noise. Chosen on the drive
 # end (cnn_envelope 65.2 -> 83.0 %, feature models -5 points with it), kept after the fan-end check
 # (cnn_envelope 56.9 -> 75.4 %; docs/benchmark.md "A recorded background")
 targets:
