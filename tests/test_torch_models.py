@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -168,6 +171,22 @@ def test_two_fits_are_identical_and_settings_restored(windows, name):
     np.testing.assert_array_equal(a.predict_proba(small), b.predict_proba(small))
     assert a.history_ == b.history_
     assert torch.get_num_threads() == threads and torch.are_deterministic_algorithms_enabled() == det
+
+
+def test_deterministic_mode_is_switched_on_without_importing_inductor():
+    """Inside a fit torch runs its deterministic algorithms, and switching them on does not import
+    torch._inductor (``torch.use_deterministic_algorithms`` does, 4 s, for torch.compile only)."""
+    code = (
+        "import sys, torch\n"
+        "from classify.models.neural import _torch_settings\n"
+        "before = torch.are_deterministic_algorithms_enabled()\n"
+        "with _torch_settings(1):\n"
+        "    inside = torch.are_deterministic_algorithms_enabled()\n"
+        "print(before, inside, torch.are_deterministic_algorithms_enabled(),"
+        " 'torch._inductor.config' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "True", "False", "False"]
 
 
 def test_early_stopping_stops(windows):

@@ -59,6 +59,7 @@ import math
 import os
 import re
 import time
+import weakref
 import zlib
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
@@ -1015,14 +1016,20 @@ class _FeatureCache:
 
     The physics features of a window depend only on its samples, rate, speed, bearing and the
     feature settings (not on the other windows), so the feature models of every scenario share
-    them: the rows are keyed by a BLAKE2 digest of the samples and the operating point. Installed
+    them: the rows are keyed by a SHA-256 digest of the samples (three times faster than BLAKE2
+    where the CPU has SHA instructions) and the operating point. Installed
     as ``classify.models.classifiers.physics_features`` for the duration of a ``with`` block.
+    The digests of a :class:`Windows` object are computed once: the scenarios pass the same
+    windows to every classifier, and hashing them again for each call cost more than a tenth of
+    ``--quick``. They are kept while the object lives, with its ``X`` array and that array's
+    contents checked by a cheap probe (its data pointer, shape, and a sum) before reuse.
     """
 
     def __init__(self) -> None:
         self.rows: dict[tuple, np.ndarray] = {}
         self.names: dict[tuple, list[str]] = {}
         self.hits = self.misses = 0
+        self._digests: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
     def __enter__(self) -> _FeatureCache:
         from classify.models import classifiers as models
@@ -1035,20 +1042,8 @@ class _FeatureCache:
         self._module.physics_features = self._original
 
     def __call__(self, windows: Windows, **params) -> tuple[np.ndarray, list[str]]:
-        import hashlib
-
         pkey = tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in params.items()))
-        m = windows.meta
-        keys = [
-            (
-                pkey,
-                float(fs),
-                float(rpm),
-                str(b),
-                hashlib.blake2b(np.ascontiguousarray(x).tobytes(), digest_size=16).digest(),
-            )
-            for x, fs, rpm, b in zip(windows.X, m["fs"], m["speed_rpm"], m["bearing_model"], strict=True)
-        ]
+        keys = [(pkey, *k) for k in self._window_keys(windows)]
         missing = [i for i, k in enumerate(keys) if k not in self.rows]
         self.hits += len(keys) - len(missing)
         self.misses += len(missing)
@@ -1058,6 +1053,29 @@ class _FeatureCache:
             for i, row in zip(missing, F, strict=True):
                 self.rows[keys[i]] = row
         return np.vstack([self.rows[k] for k in keys]), list(self.names[pkey])
+
+    def _window_keys(self, windows: Windows) -> list[tuple]:
+        """(rate, speed, bearing, SHA-256 digest of the samples) of every window, computed once per
+        :class:`Windows` object (and again if its array was replaced or its samples changed)."""
+        import hashlib
+
+        X = windows.X
+        probe = (X.__array_interface__["data"][0], X.shape, X.strides, float(np.sum(X)))
+        known = self._digests.get(windows)
+        if known is not None and known[0] is X and known[1] == probe:
+            return known[2]
+        m = windows.meta
+        keys = [
+            (
+                float(fs),
+                float(rpm),
+                str(b),
+                hashlib.sha256(memoryview(np.ascontiguousarray(x))).digest()[:16],
+            )
+            for x, fs, rpm, b in zip(X, m["fs"], m["speed_rpm"], m["bearing_model"], strict=True)
+        ]
+        self._digests[windows] = (X, probe, keys)
+        return keys
 
 
 @contextlib.contextmanager

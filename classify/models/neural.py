@@ -100,12 +100,23 @@ def _torch_settings(n_threads: int) -> Iterator[None]:
     old_det = torch.are_deterministic_algorithms_enabled()
     old_warn = torch.is_deterministic_algorithms_warn_only_enabled()
     torch.set_num_threads(int(n_threads))
-    torch.use_deterministic_algorithms(True)
+    _set_deterministic(True)
     try:
         yield
     finally:
-        torch.use_deterministic_algorithms(old_det, warn_only=old_warn)
+        _set_deterministic(old_det, warn_only=old_warn)
         torch.set_num_threads(old_threads)
+
+
+def _set_deterministic(mode: bool, warn_only: bool = False) -> None:
+    """``torch.use_deterministic_algorithms(mode)`` without its import of ``torch._inductor``
+    (4 s on the project's machine, for a setting of ``torch.compile``, which frbd does not use):
+    the same switch of the torch core where this torch has it, the public function otherwise."""
+    setter = getattr(torch._C, "_set_deterministic_algorithms", None)
+    if setter is None:
+        torch.use_deterministic_algorithms(mode, warn_only=warn_only)
+    else:
+        setter(mode, warn_only=warn_only)
 
 
 # ---- input checks ------------------------------------------------------------------------
