@@ -371,3 +371,15 @@ def test_sweep_with_the_v2_model_options_runs_and_records_them(tmp_path):
         assert ds.config["model"][k] == v, k
     manifest = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
     assert manifest["frbd"]["config"]["model"]["ball_mass"] is True
+
+
+def test_every_module_the_fork_server_preloads_imports():
+    """The fork server skips a preload module that fails to import without a word (each worker
+    would then import it at its start again): every name must import."""
+    import importlib
+
+    from frbd_data.datasets.sweep import _FORKSERVER_PRELOAD
+
+    for name in _FORKSERVER_PRELOAD:
+        importlib.import_module(name)
+    assert "frbd_data.datasets._warm" in _FORKSERVER_PRELOAD

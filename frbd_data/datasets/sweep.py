@@ -531,12 +531,29 @@ def _init_worker(queue, main_pid: int, limit_threads: bool = True) -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
+# What the fork server imports once, before it forks the workers: every module a worker needs
+# (store's and the simulator's lazy imports: pandas, pyarrow, the recordings' checksums) and
+# numba's contexts (_warm), which each worker imported again at its first part otherwise (about
+# 1 s of each worker's start, measured with py-spy on `frbd benchmark --quick`).
+_FORKSERVER_PRELOAD = [
+    "frbd_data.datasets.sweep",
+    "frbd_data.datasets.store",
+    "frbd_data.datasets.io",
+    "frbd_data.physics.simulator",
+    "frbd_data.recordings.loaders",
+    "pandas",
+    "pyarrow",
+    "pyarrow.parquet",
+    "frbd_data.datasets._warm",
+]
+
+
 def _mp_context():
     import multiprocessing as mp
 
     if "forkserver" in mp.get_all_start_methods():
         ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload(["frbd_data.datasets.sweep", "frbd_data.datasets.store"])
+        ctx.set_forkserver_preload(_FORKSERVER_PRELOAD)
         return ctx
     return mp.get_context("spawn")
 
