@@ -1019,10 +1019,10 @@ class _FeatureCache:
     them: the rows are keyed by a SHA-256 digest of the samples (three times faster than BLAKE2
     where the CPU has SHA instructions) and the operating point. Installed
     as ``classify.models.classifiers.physics_features`` for the duration of a ``with`` block.
-    The digests of a :class:`Windows` object are computed once: the scenarios pass the same
-    windows to every classifier, and hashing them again for each call cost more than a tenth of
-    ``--quick``. They are kept while the object lives, with its ``X`` array and that array's
-    contents checked by a cheap probe (its data pointer, shape, and a sum) before reuse.
+    The digests of a :class:`Windows` object are kept while the object lives (its ``X`` array and
+    a cheap probe of its contents, data pointer, shape and sum, checked before reuse), for the
+    callers that pass one object again; most calls bring new objects (one table per batch of
+    recordings), so the digest's speed matters more (BLAKE2 took about 5 % of ``--quick``).
     """
 
     def __init__(self) -> None:
