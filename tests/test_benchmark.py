@@ -1142,3 +1142,35 @@ def test_a_corpus_and_its_background_twin_are_simulated_together(tmp_path):
     a3, b3 = _ensure_corpus(plain, tmp_path / "a", twin=(recorded, tmp_path / "b"), **kw)
     assert a3["reused"] and not b3["reused"] and "simulated_with" not in b3
     assert json.loads((tmp_path / "b" / "manifest.json").read_text())["content_hash"] == digest
+
+
+def test_feature_cache_computes_each_window_once_and_again_when_its_samples_change(monkeypatch):
+    """The benchmark's feature cache keys a window by its samples' digest, rate, speed, bearing and
+    the feature settings: the same samples in a new Windows object are reused, one changed sample
+    or other settings are computed again, and the original function is back after the block."""
+    from classify.evaluation.benchmark import _FeatureCache
+    from classify.models import classifiers as models
+
+    calls = []
+
+    def fake(windows, **params):
+        calls.append(len(windows))
+        return windows.X[:, :2] * params.get("scale", 1), ["a", "b"]
+
+    monkeypatch.setattr(models, "physics_features", fake)
+    X = np.random.default_rng(0).normal(size=(4, 16))
+    meta = pd.DataFrame({"fs": [12_000.0] * 4, "speed_rpm": [1797.0] * 4, "bearing_model": ["6205-2RS"] * 4})
+    X3 = X.copy()
+    X3[2, 5] += 1e-12
+    with _FeatureCache() as cache:
+        F1, names = models.physics_features(Windows(X=X, meta=meta))
+        F2, _ = models.physics_features(Windows(X=X.copy(), meta=meta.copy()))
+        F3, _ = models.physics_features(Windows(X=X3, meta=meta))
+        F4, _ = models.physics_features(Windows(X=X, meta=meta), scale=2)
+    assert calls == [4, 1, 4] and names == ["a", "b"]
+    np.testing.assert_array_equal(F1, X[:, :2])
+    np.testing.assert_array_equal(F2, X[:, :2])
+    np.testing.assert_array_equal(F3, X3[:, :2])
+    np.testing.assert_array_equal(F4, 2 * X[:, :2])
+    assert (cache.hits, cache.misses) == (4 + 3, 4 + 1 + 4)
+    assert models.physics_features is fake

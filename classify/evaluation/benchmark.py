@@ -59,7 +59,6 @@ import math
 import os
 import re
 import time
-import weakref
 import zlib
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
@@ -1019,17 +1018,12 @@ class _FeatureCache:
     them: the rows are keyed by a SHA-256 digest of the samples (three times faster than BLAKE2
     where the CPU has SHA instructions) and the operating point. Installed
     as ``classify.models.classifiers.physics_features`` for the duration of a ``with`` block.
-    The digests of a :class:`Windows` object are kept while the object lives (its ``X`` array and
-    a cheap probe of its contents, data pointer, shape and sum, checked before reuse), for the
-    callers that pass one object again; most calls bring new objects (one table per batch of
-    recordings), so the digest's speed matters more (BLAKE2 took about 5 % of ``--quick``).
     """
 
     def __init__(self) -> None:
         self.rows: dict[tuple, np.ndarray] = {}
         self.names: dict[tuple, list[str]] = {}
         self.hits = self.misses = 0
-        self._digests: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
     def __enter__(self) -> _FeatureCache:
         from classify.models import classifiers as models
@@ -1054,28 +1048,16 @@ class _FeatureCache:
                 self.rows[keys[i]] = row
         return np.vstack([self.rows[k] for k in keys]), list(self.names[pkey])
 
-    def _window_keys(self, windows: Windows) -> list[tuple]:
-        """(rate, speed, bearing, SHA-256 digest of the samples) of every window, computed once per
-        :class:`Windows` object (and again if its array was replaced or its samples changed)."""
+    @staticmethod
+    def _window_keys(windows: Windows) -> list[tuple]:
+        """(rate, speed, bearing, SHA-256 digest of the samples) of every window."""
         import hashlib
 
-        X = windows.X
-        probe = (X.__array_interface__["data"][0], X.shape, X.strides, float(np.sum(X)))
-        known = self._digests.get(windows)
-        if known is not None and known[0] is X and known[1] == probe:
-            return known[2]
         m = windows.meta
-        keys = [
-            (
-                float(fs),
-                float(rpm),
-                str(b),
-                hashlib.sha256(memoryview(np.ascontiguousarray(x))).digest()[:16],
-            )
-            for x, fs, rpm, b in zip(X, m["fs"], m["speed_rpm"], m["bearing_model"], strict=True)
+        return [
+            (float(fs), float(rpm), str(b), hashlib.sha256(memoryview(np.ascontiguousarray(x))).digest()[:16])
+            for x, fs, rpm, b in zip(windows.X, m["fs"], m["speed_rpm"], m["bearing_model"], strict=True)
         ]
-        self._digests[windows] = (X, probe, keys)
-        return keys
 
 
 @contextlib.contextmanager
