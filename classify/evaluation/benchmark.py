@@ -1016,8 +1016,8 @@ class _FeatureCache:
     The physics features of a window depend only on its samples, rate, speed, bearing and the
     feature settings (not on the other windows), so the feature models of every scenario share
     them: the rows are keyed by a SHA-256 digest of the samples (three times faster than BLAKE2
-    where the CPU has SHA instructions) and the operating point. Installed
-    as ``classify.models.classifiers.physics_features`` for the duration of a ``with`` block.
+    where the CPU has SHA instructions) and the operating point. Installed as
+    ``classify.models.classifiers.physics_features`` for the duration of a ``with`` block.
     """
 
     def __init__(self) -> None:
@@ -1036,8 +1036,20 @@ class _FeatureCache:
         self._module.physics_features = self._original
 
     def __call__(self, windows: Windows, **params) -> tuple[np.ndarray, list[str]]:
+        import hashlib
+
         pkey = tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in params.items()))
-        keys = [(pkey, *k) for k in self._window_keys(windows)]
+        m = windows.meta
+        keys = [
+            (
+                pkey,
+                float(fs),
+                float(rpm),
+                str(b),
+                hashlib.sha256(memoryview(np.ascontiguousarray(x))).digest()[:16],
+            )
+            for x, fs, rpm, b in zip(windows.X, m["fs"], m["speed_rpm"], m["bearing_model"], strict=True)
+        ]
         missing = [i for i, k in enumerate(keys) if k not in self.rows]
         self.hits += len(keys) - len(missing)
         self.misses += len(missing)
@@ -1047,17 +1059,6 @@ class _FeatureCache:
             for i, row in zip(missing, F, strict=True):
                 self.rows[keys[i]] = row
         return np.vstack([self.rows[k] for k in keys]), list(self.names[pkey])
-
-    @staticmethod
-    def _window_keys(windows: Windows) -> list[tuple]:
-        """(rate, speed, bearing, SHA-256 digest of the samples) of every window."""
-        import hashlib
-
-        m = windows.meta
-        return [
-            (float(fs), float(rpm), str(b), hashlib.sha256(memoryview(np.ascontiguousarray(x))).digest()[:16])
-            for x, fs, rpm, b in zip(windows.X, m["fs"], m["speed_rpm"], m["bearing_model"], strict=True)
-        ]
 
 
 @contextlib.contextmanager
