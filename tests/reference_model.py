@@ -27,7 +27,8 @@ def reference_integrate(
     k_total, r0_m, a0_m, axial_m, kappa_tab, film_tab, cehl_tab, eta_over_omega,
     n_outer, n_inner, i_outer, i_inner,
     def_type, def_cos, def_sin, def_half, def_depth, def_edge, def_ball, def_wincos,
-    def_arc_radius, def_rx_outer, def_rx_inner, def_gate, def_phase, acc_out=None,
+    def_arc_radius, def_rx_outer, def_rx_inner, def_gate, def_phase, speed_tab=None, load_tab=None,
+    acc_out=None,
 ):  # fmt: skip
     n_lin = lin_minv.shape[0]
     nb = beta_cos.shape[0]
@@ -49,6 +50,11 @@ def reference_integrate(
     d_ang = np.arctan2(def_sin, def_cos)
 
     def theta_of(t):
+        if speed_tab is not None and speed_tab.shape[0] > 0:
+            # the angle of the piecewise-linear speed profile, by quadrature of np.interp's speed
+            tt = np.linspace(0.0, t, 257)
+            w = np.interp(tt, speed_tab[:, 0], speed_tab[:, 1])
+            return float(np.sum(0.5 * (w[1:] + w[:-1]) * np.diff(tt)))
         if ramp_s <= 0 or t >= ramp_s:
             return omega_rad_s * (t - 0.5 * ramp_s) if ramp_s > 0 else omega_rad_s * t
         return 0.5 * omega_rad_s * t * t / ramp_s
@@ -129,10 +135,15 @@ def reference_integrate(
         acc_lin = (gen - lin_k * q - lin_c * v) * lin_minv
         return fx, fy, acc_lin, loads
 
+    def fy_ext(t):
+        if load_tab is not None and load_tab.shape[0] > 0:
+            return float(np.interp(t, load_tab[:, 0], load_tab[:, 1]))
+        return fy_shaft
+
     def rhs(t, y):
         fx, fy, acc_lin, _ = forces(t, y)
         return np.concatenate(
-            [y[2:4], [(fx + fx_shaft) / m_shaft, (fy + fy_shaft) / m_shaft], y[4 + n_lin :], acc_lin]
+            [y[2:4], [(fx + fx_shaft) / m_shaft, (fy + fy_ext(t)) / m_shaft], y[4 + n_lin :], acc_lin]
         )
 
     y0v = np.concatenate([[x0, y0, 0.0, 0.0], q0, np.zeros(n_lin)])

@@ -116,6 +116,65 @@ def shaft_speed(t, omega_rad_s, ramp_s):
 
 
 @njit(cache=True, error_model="numpy")
+def table_segment(tab, t):
+    """Index k of the knot row with tab[k, 0] <= t < tab[k + 1, 0] (bisection; 0 before the first
+    knot, the last row after the last knot)."""
+    n = tab.shape[0]
+    if t < tab[0, 0]:
+        return 0
+    lo = 0
+    hi = n - 1
+    if t >= tab[hi, 0]:
+        return hi
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if tab[mid, 0] <= t:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True, error_model="numpy")
+def profile_angle(t, tab):
+    """Shaft angle (rad) at t of a piecewise-linear speed profile, rows (time s, omega rad/s, angle
+    rad at the knot): exact for the linear speed between knots, constant speed after the last
+    (:func:`frbd_data.physics.profiles.angle_from_table` is its vectorised twin)."""
+    k = table_segment(tab, t)
+    dtk = t - tab[k, 0]
+    slope = 0.0
+    if k + 1 < tab.shape[0] and dtk >= 0.0:
+        slope = (tab[k + 1, 1] - tab[k, 1]) / (tab[k + 1, 0] - tab[k, 0])
+    return tab[k, 2] + tab[k, 1] * dtk + 0.5 * slope * dtk * dtk
+
+
+@njit(cache=True, error_model="numpy")
+def profile_value(t, tab):
+    """Value at t of a piecewise-linear table, rows (time s, value, ...), constant outside it."""
+    k = table_segment(tab, t)
+    if k + 1 < tab.shape[0] and t >= tab[k, 0]:
+        w = (t - tab[k, 0]) / (tab[k + 1, 0] - tab[k, 0])
+        return tab[k, 1] + (tab[k + 1, 1] - tab[k, 1]) * w
+    return tab[k, 1]
+
+
+@njit(cache=True, error_model="numpy")
+def shaft_angle_at(t, omega_rad_s, ramp_s, speed_tab):
+    """Shaft angle: the speed profile when ``speed_tab`` has rows, else :func:`shaft_angle`."""
+    if speed_tab.shape[0] > 0:
+        return profile_angle(t, speed_tab)
+    return shaft_angle(t, omega_rad_s, ramp_s)
+
+
+@njit(cache=True, error_model="numpy")
+def shaft_speed_at(t, omega_rad_s, ramp_s, speed_tab):
+    """Shaft speed (rad/s): the speed profile when ``speed_tab`` has rows, else :func:`shaft_speed`."""
+    if speed_tab.shape[0] > 0:
+        return profile_value(t, speed_tab)
+    return shaft_speed(t, omega_rad_s, ramp_s)
+
+
+@njit(cache=True, error_model="numpy")
 def integrate(
     n_steps,
     dt_s,
@@ -164,6 +223,8 @@ def integrate(
     def_rx_inner,
     def_gate,
     def_phase,
+    speed_tab,
+    load_tab,
     acc_out=None,
 ):
     """Integrate the bearing for n_steps of dt_s (kick-drift-kick, see the module docstring).
@@ -237,7 +298,8 @@ def integrate(
     inv_slip_dt = 1.0 / slip_dt_s
     inv_dt = 1.0 / dt_s
     # constant speed: angles advance by fixed rotations (exact trig re-synchronised every 1024 steps)
-    const_speed = ramp_s <= 0.0
+    const_speed = ramp_s <= 0.0 and speed_tab.shape[0] == 0
+    has_load_tab = load_tab.shape[0] > 0
     rot_c = math.cos(omega_rad_s * cage_ratio * dt_s)
     rot_s = math.sin(omega_rad_s * cage_ratio * dt_s)
     rot_ct = math.cos(omega_rad_s * dt_s)
@@ -262,9 +324,11 @@ def integrate(
     rec_left = rec_every  # steps to the next record (a counter, not step % rec_every)
     for step in range(n_steps + 1):
         t = step * dt_s
+        if has_load_tab:
+            fy_shaft = profile_value(t, load_tab)  # the load profile's vertical force at t
         # ---- contact forces at t --------------------------------------------------------
         if not const_speed or step % 1024 == 0:
-            theta = shaft_angle(t, omega_rad_s, ramp_s)
+            theta = shaft_angle_at(t, omega_rad_s, ramp_s, speed_tab)
             psi_c = cage0_rad + cage_ratio * theta
             cc = math.cos(psi_c)
             sc = math.sin(psi_c)
@@ -488,7 +552,9 @@ def integrate(
                 mean_rate += slip[k0 + 1, j] - slip[k0, j]
             for j in range(nb):
                 rec_force[ir, j] = ball_force[j]
-            rec_cage[ir] = cage_ratio * shaft_speed(t, omega_rad_s, ramp_s) + mean_rate * inv_slip_dt / nb
+            rec_cage[ir] = (
+                cage_ratio * shaft_speed_at(t, omega_rad_s, ramp_s, speed_tab) + mean_rate * inv_slip_dt / nb
+            )
             rec_shaft[ir, 0] = xs
             rec_shaft[ir, 1] = ys
             ir += 1

@@ -48,7 +48,7 @@ import scipy.signal
 
 from frbd_data.bearings import Bearing, KinematicBearing, catalogue
 from frbd_data.errors import FrbdError
-from frbd_data.physics import contact
+from frbd_data.physics import contact, profiles
 from frbd_data.physics._kernels import (
     BALL,
     INNER,
@@ -88,7 +88,14 @@ def _finite(name: str, value, *, lo=None, hi=None, lo_open=False, unit=""):
 class Operating:
     """Operating condition. ``load_n``: radial load on this bearing, downward (N), added to the
     shaft weight; ``slip``: std of the random ball-spacing jitter as a fraction of the ball
-    spacing (0.01-0.02 typical, 0 allowed); ``ramp_s``: linear run-up from rest (0: constant)."""
+    spacing (0.01-0.02 typical, 0 allowed); ``ramp_s``: linear run-up from rest (0: constant).
+
+    ``speed_profile`` (:class:`~frbd_data.physics.profiles.SpeedProfile`) and ``load_profile``
+    (:class:`~frbd_data.physics.profiles.LoadProfile`) make the speed and the radial load vary
+    with time (s from the start of the signal; the run-in ``settle_s`` runs at their values at
+    t = 0). With a speed profile ``speed_rpm`` is not used: the signal's ``speed_rpm`` is the
+    profile's mean over the signal; with a load profile ``load_n`` is not used either. Both are
+    given as dataclasses or as their dicts (``{"time_s": [...], "speed_rpm": [...]}``)."""
 
     speed_rpm: float = 1797.0
     load_n: float = 50.0
@@ -96,6 +103,8 @@ class Operating:
     ramp_s: float = 0.0
     slip: float = 0.01
     gravity: bool = True
+    speed_profile: profiles.SpeedProfile | None = None
+    load_profile: profiles.LoadProfile | None = None
 
     def __post_init__(self):
         _finite("speed_rpm", self.speed_rpm, lo=0.0, lo_open=True, unit=" rpm")
@@ -103,6 +112,29 @@ class Operating:
         _finite("axial_load_n", self.axial_load_n, lo=0.0, unit=" N")
         _finite("ramp_s", self.ramp_s, lo=0.0, unit=" s")
         _finite("slip", self.slip, lo=0.0, hi=0.1)
+        for name, cls in (("speed_profile", profiles.SpeedProfile), ("load_profile", profiles.LoadProfile)):
+            value = getattr(self, name)
+            if isinstance(value, dict):
+                try:
+                    object.__setattr__(self, name, cls(**value))
+                except TypeError as e:
+                    raise FrbdError(f"{name}: {e}") from None
+            elif value is not None and not isinstance(value, cls):
+                raise FrbdError(f"{name} must be a {cls.__name__}, got {type(value).__name__}")
+        if self.speed_profile is not None and self.ramp_s > 0:
+            raise FrbdError("give either ramp_s or a speed_profile, not both (a ramp is a speed profile)")
+
+    def speed_rpm_over(self, duration_s: float) -> float:
+        """Mean shaft speed over the signal (rpm): ``speed_rpm``, or the speed profile's mean."""
+        if self.speed_profile is None:
+            return float(self.speed_rpm)
+        return self.speed_profile.mean_rpm(0.0, duration_s)
+
+    def load_n_over(self, duration_s: float) -> float:
+        """Mean radial load over the signal (N): ``load_n``, or the load profile's mean."""
+        if self.load_profile is None:
+            return float(self.load_n)
+        return self.load_profile.mean_n(0.0, duration_s)
 
 
 @dataclass(frozen=True)
@@ -363,6 +395,11 @@ def model_for(physics: str, races: str = "flexible", lubrication: str = "grease"
     raise FrbdError(f"physics must be one of {', '.join(PHYSICS)}, got {physics!r}")
 
 
+#: fraction of a revolution the simulated once-per-revolution tachometer is high (a reflective
+#: tape of 18 degrees)
+TACHO_DUTY = 0.05
+
+
 @dataclass(frozen=True)
 class SimulationResult:
     """A simulated signal with its metadata. ``acceleration`` is in ``unit`` at ``fs_hz``."""
@@ -381,6 +418,42 @@ class SimulationResult:
     @property
     def time_s(self) -> np.ndarray:
         return np.arange(self.acceleration.shape[0]) / self.fs_hz
+
+    def _speed_table(self) -> np.ndarray:
+        """The kernel's speed table (time from the start of the integration, rad/s, rad)."""
+        op = self.metadata["operating"]
+        t_start = self.metadata["output_start_s"]
+        prof = op.get("speed_profile")
+        if prof:
+            tk, wk = profiles.SpeedProfile(**prof).knot_table(t_start)
+        elif op["ramp_s"] > 0:
+            tk = np.array([0.0, op["ramp_s"]])
+            wk = np.array([0.0, op["speed_rpm"] * 2 * math.pi / 60.0])
+        else:
+            tk, wk = np.array([0.0]), np.array([op["speed_rpm"] * 2 * math.pi / 60.0])
+        return np.column_stack([tk, wk, profiles.cumulative_angle(tk, wk)])
+
+    @property
+    def speed_trace_rpm(self) -> np.ndarray:
+        """Shaft speed (rpm) at each output sample, the speed trace a tachometer would give."""
+        tab = self._speed_table()
+        t = self.time_s + self.metadata["output_start_s"]
+        return np.interp(t, tab[:, 0], tab[:, 1]) * (60.0 / (2 * math.pi))
+
+    @property
+    def shaft_revolutions(self) -> np.ndarray:
+        """Shaft revolutions from the start of the integration at each output sample (the angle
+        the kernel turns the inner race by, so a tachometer pulse is a fixed inner-race angle)."""
+        tab = self._speed_table()
+        t = self.time_s + self.metadata["output_start_s"]
+        return profiles.angle_from_table(t, tab[:, 0], tab[:, 1], tab[:, 2]) / (2 * math.pi)
+
+    @property
+    def tachometer_v(self) -> np.ndarray:
+        """A once-per-revolution tachometer (TTL, volts): 5 V over the first TACHO_DUTY of every
+        shaft revolution, 0 V otherwise; its rising edges mark whole revolutions."""
+        frac = np.mod(self.shaft_revolutions, 1.0)
+        return np.where(frac < TACHO_DUTY, 5.0, 0.0)
 
     def to_recording(self, recording_id: str | None = None):
         """The signal as a :class:`frbd_data.recordings.Recording` (dataset 'frbd_sim'), so that
@@ -1145,10 +1218,45 @@ def simulate(
         if d.location == "ball" and d.ball_index >= b.n_balls:
             raise FrbdError(f"ball_index {d.ball_index} must be < n_balls {b.n_balls}")
 
+    # ---- speed and load profiles: the model's tables at their means over the signal, the step
+    # size at their largest values, the initial state at their values at t = 0
+    i0 = int(round(opts.settle_s * fs_hz))
+    t_start = i0 / fs_hz  # the kernel's time of the first output sample
+    weight = rig.shaft_mass_kg * G if op.gravity else 0.0
+    given = op
+    speed_tab, load_tab = np.zeros((0, 3)), np.zeros((0, 2))
+    if given.speed_profile is not None or given.load_profile is not None:
+        if opts.uses_v2 or rig.shaft_support_stiffness_n_m > 0:
+            raise FrbdError("speed and load profiles run with the v1 physics: turn the v2 options off")
+        mean_rpm = given.speed_rpm_over(duration_s)
+        if not mean_rpm > 0:
+            raise FrbdError("the speed profile does not turn the shaft during the signal")
+        op = replace(
+            given,
+            speed_rpm=mean_rpm,
+            load_n=given.load_n_over(duration_s),
+            speed_profile=None,
+            load_profile=None,
+        )
+        if given.speed_profile is not None:
+            tk, wk = given.speed_profile.knot_table(t_start)
+            speed_tab = np.column_stack([tk, wk, profiles.cumulative_angle(tk, wk)])
+        if given.load_profile is not None:
+            tk, lk = given.load_profile.knot_table(t_start)
+            load_tab = np.column_stack([tk, -(lk + weight)])
+    top = replace(
+        op,
+        speed_rpm=max(op.speed_rpm, float(np.max(speed_tab[:, 1], initial=0.0)) * 60.0 / (2 * math.pi)),
+        load_n=max(op.load_n, given.load_profile.max_n() if given.load_profile is not None else 0.0),
+    )
+    load0 = float(given.load_profile.load_n_at(0.0)) if given.load_profile is not None else op.load_n
+
     # ---- loads and static solution
-    total_radial = op.load_n + (rig.shaft_mass_kg * G if op.gravity else 0.0)
+    total_radial = op.load_n + weight
     if total_radial <= 0 and op.axial_load_n <= 0:
         raise FrbdError("the bearing carries no load: give load_n > 0, axial_load_n > 0 or gravity")
+    if (load0 + weight <= 0 or top.load_n + weight <= 0) and op.axial_load_n <= 0:
+        raise FrbdError("the load profile leaves the bearing without load: give gravity or axial_load_n > 0")
     qs = _quasi_static(b, total_radial, op.axial_load_n)
     bs = contact.ball_stiffness(b)
     omega = 2 * math.pi * op.speed_rpm / 60.0
@@ -1158,7 +1266,8 @@ def simulate(
 
     lin = _linear_dofs(b, rig, opts)
     kappa, film, cehl, film_detail = _film_tables(b, qs, op, opts)
-    step = _step_size(b, op, opts, rig, dlist, qs, lin, cehl, fs_hz)
+    qs_top = qs if top.load_n == op.load_n else _quasi_static(b, top.load_n + weight, op.axial_load_n)
+    step = _step_size(b, top, opts, rig, dlist, qs_top, lin, cehl, fs_hz)
     m, dt = step["m"], step["dt_s"]
     f_int = m * fs_hz
 
@@ -1203,11 +1312,12 @@ def simulate(
         phase = np.cumsum(rng_spin.normal(0.0, step_rad, size=(n_knots, len(dlist))), axis=0)
     beta = np.arange(b.n_balls) * 2.0 * math.pi / b.n_balls
 
-    # initial state: quasi-static shaft displacement, housing deflected by the load
-    y_h0 = -total_radial / rig.housing_stiffness_n_m
+    # initial state: quasi-static shaft displacement, housing deflected by the load (at t = 0)
+    qs0 = qs if load0 == op.load_n else _quasi_static(b, load0 + weight, op.axial_load_n)
+    y_h0 = -(load0 + weight) / rig.housing_stiffness_n_m
     q0 = np.zeros(lin["w"].size)
     q0[1] = y_h0
-    y_s0 = y_h0 - qs.radial_displacement_m
+    y_s0 = y_h0 - qs0.radial_displacement_m
     fy_shaft = -total_radial
     rec_every = m if outputs else n_steps
     v2_info = {}
@@ -1256,11 +1366,12 @@ def simulate(
             *defs,
             gate,
             phase,
+            speed_tab,
+            load_tab,
             _work_buffer(n_steps, "acc"),  # the kernel's output, consumed below
         )
     if not np.all(np.isfinite(acc)):
         raise FrbdError("the integration diverged (non-finite acceleration); reduce dt_s or check parameters")
-    i0 = int(round(opts.settle_s * fs_hz))
     n_out = int(round(duration_s * fs_hz))
     sections = _transfer_sos(sensor, f_int, compensate=bool(v2_info) and opts.multirate)
     sig = _transfer_decimate(acc, sections, m, i0, n_out)  # only the kept samples
@@ -1301,7 +1412,8 @@ def simulate(
         "ring_modes_outer_hz": lin["outer_hz"].tolist(),
         "ring_modes_inner": lin["inner_orders"].tolist(),
         "unit": sensor.unit,
-        "operating": asdict(op),
+        "operating": asdict(given),
+        "output_start_s": t_start,
         "model": {k: v for k, v in asdict(opts).items()},
         "rig": asdict(rig),
         "sensor": asdict(sensor),
