@@ -175,7 +175,18 @@ def shaft_speed_at(t, omega_rad_s, ramp_s, speed_tab):
 
 
 @njit(cache=True, error_model="numpy")
-def integrate(
+def integrate_span(
+    step0,
+    step1,
+    state,
+    lin_state,
+    acc,
+    acc_start,
+    rec_force,
+    rec_cage,
+    rec_shaft,
+    rec_start,
+    n_rec,
     n_steps,
     dt_s,
     rec_every,
@@ -225,45 +236,25 @@ def integrate(
     def_phase,
     speed_tab,
     load_tab,
-    acc_out=None,
 ):
-    """Integrate the bearing for n_steps of dt_s (kick-drift-kick, see the module docstring).
-
-    Contact force of ball j at angle psi_j (radial unit vector e_j):
-    u_j = (r_shaft - r_housing) . e_j + w_inner(psi_j) - w_outer(psi_j) - drop_j + h_film(psi_j),
-    A_j = sqrt((R0 + u_j)^2 + X_a^2), delta_j = A_j - A0, and for delta_j > 0
-    Q_j = kappa K delta^1.5 + (eta/omega_ext 1.5 kappa K delta^0.5 + C*) d(delta)/dt, Q_j >= 0.
-    Damping forces use the velocities predicted at the end of the step (half kick with the
-    previous force), which keeps them second order.
-    Impulse-method correction: with forces applied as kicks, a stiff linear DOF sampled at the
-    kicks sits at x/tan(x) of its quasi-static displacement (x = omega dt / 2); the contact
-    therefore sees every linear DOF scaled by ``lin_corr`` = tan(x)/x, which makes the
-    quasi-static response exact (velocities are used as they are). The sensor reads the mean
-    acceleration over each step, (v_{n+1} - v_n)/dt, whose time average is zero as it must be.
-    The force evaluation is written once, inline (a call per step would cost more than the
-    physics in reference counting of the array arguments).
-
-    The slip polynomial (cos and sin of the slip angle eps to fourth and fifth order) divides by
-    6, 24 and 120 through :func:`div_by`: the same bits as the division wherever the quotient is
-    normal (eps^4 > 2^-1015); below that (|eps| < 1e-76) 1 - e2/2 and 1 - e2/6 round to 1, to which
-    a quotient below 2^-1000 cannot add anything, so both factors are the same bits too.
-
-    Returns the raw sensor acceleration (m/s^2, every step; in the first n_steps values of
-    ``acc_out`` when it is given and long enough, a reused buffer: a fresh array costs a page fault
-    per 4 kB), and every ``rec_every`` steps the ball loads (N), the cage speed (rad/s) and the
-    shaft displacement (m).
-    """
+    """Steps ``step0`` to ``step1 - 1`` of :func:`integrate`'s loop (its step ``s`` writes the sensor
+    acceleration acc[s - 1 - acc_start] and its record ``k`` (of ``n_rec`` in all) rec_*[k -
+    rec_start]), from and into the carried state: ``lin_state`` (5, n_lin) the linear DOFs' q, qc,
+    v, v_prev, vp and ``state`` (14,) the shaft's predicted velocity, the cage, shaft and spin
+    rotations (cos, sin), the shaft position and velocity, the records written and the steps to
+    the next. Consecutive spans reproduce one call over their union bit for bit (the loop and its
+    arithmetic are the same; :func:`init_state` gives the state at step 0)."""
     n_lin = lin_phi.shape[0]
     nb = beta_cos.shape[0]
     n_def = def_type.shape[0]
-    q = q0.copy()
-    qc = lin_corr * q0
-    v = np.zeros(n_lin)
+    q = lin_state[0].copy()
+    qc = lin_state[1].copy()
+    v = lin_state[2].copy()
     gen = np.zeros(n_lin)
-    v_prev = np.zeros(n_lin)
-    vp = np.zeros(n_lin)
-    vpx = 0.0
-    vpy = 0.0
+    v_prev = lin_state[3].copy()
+    vp = lin_state[4].copy()
+    vpx = state[0]
+    vpy = state[1]
     cos_b = np.zeros(nb)
     sin_b = np.zeros(nb)
     u_b = np.zeros(nb)
@@ -275,14 +266,6 @@ def integrate(
     nu_inner = np.uint64(n_inner)
     cn = np.zeros(n_max + 1)
     sn = np.zeros(n_max + 1)
-    n_rec = n_steps // rec_every
-    if acc_out is not None and acc_out.shape[0] >= n_steps:
-        acc = acc_out[:n_steps]
-    else:
-        acc = np.empty(n_steps)
-    rec_force = np.empty((n_rec, nb))
-    rec_cage = np.empty(n_rec)
-    rec_shaft = np.empty((n_rec, 2))
     has_inner = False
     has_ball = False
     for d in range(n_def):
@@ -306,23 +289,23 @@ def integrate(
     rot_st = math.sin(omega_rad_s * dt_s)
     rot_cp = math.cos(omega_rad_s * spin_ratio * dt_s)
     rot_sp = math.sin(omega_rad_s * spin_ratio * dt_s)
-    cc = 1.0
-    sc = 0.0
-    ct = 1.0
-    st = 0.0
-    cphi = 1.0
-    sphi = 0.0
-    xs = x0
-    ys = y0
-    vxs = 0.0
-    vys = 0.0
+    cc = state[2]
+    sc = state[3]
+    ct = state[4]
+    st = state[5]
+    cphi = state[6]
+    sphi = state[7]
+    xs = state[8]
+    ys = state[9]
+    vxs = state[10]
+    vys = state[11]
     fx = 0.0
     fy = 0.0
     inv_ms = 1.0 / m_shaft
     h = 0.5 * dt_s
-    ir = 0
-    rec_left = rec_every  # steps to the next record (a counter, not step % rec_every)
-    for step in range(n_steps + 1):
+    ir = int(state[12])  # records written so far
+    rec_left = int(state[13])  # steps to the next record (a counter, not step % rec_every)
+    for step in range(step0, step1):
         t = step * dt_s
         if has_load_tab:
             fy_shaft = profile_value(t, load_tab)  # the load profile's vertical force at t
@@ -542,7 +525,7 @@ def integrate(
                 v[i] = vn
                 qc[i] = lin_corr[i] * qn
                 vp[i] = vn + kick
-            acc[step - 1] = a_sens
+            acc[step - 1 - acc_start] = a_sens
             rec_left -= 1
         if rec_left == 0 and ir < n_rec:  # (after the end of step `step`, before the next drift)
             rec_left = rec_every
@@ -551,12 +534,12 @@ def integrate(
             for j in range(nb):
                 mean_rate += slip[k0 + 1, j] - slip[k0, j]
             for j in range(nb):
-                rec_force[ir, j] = ball_force[j]
-            rec_cage[ir] = (
+                rec_force[ir - rec_start, j] = ball_force[j]
+            rec_cage[ir - rec_start] = (
                 cage_ratio * shaft_speed_at(t, omega_rad_s, ramp_s, speed_tab) + mean_rate * inv_slip_dt / nb
             )
-            rec_shaft[ir, 0] = xs
-            rec_shaft[ir, 1] = ys
+            rec_shaft[ir - rec_start, 0] = xs
+            rec_shaft[ir - rec_start, 1] = ys
             ir += 1
         # the shaft's half kick and drift into the next step
         vxs += h * (fx + fx_shaft) * inv_ms
@@ -565,6 +548,196 @@ def integrate(
         ys += dt_s * vys
         vpx = vxs + h * (fx + fx_shaft) * inv_ms
         vpy = vys + h * (fy + fy_shaft) * inv_ms
+    lin_state[0, :] = q
+    lin_state[1, :] = qc
+    lin_state[2, :] = v
+    lin_state[3, :] = v_prev
+    lin_state[4, :] = vp
+    state[0] = vpx
+    state[1] = vpy
+    state[2] = cc
+    state[3] = sc
+    state[4] = ct
+    state[5] = st
+    state[6] = cphi
+    state[7] = sphi
+    state[8] = xs
+    state[9] = ys
+    state[10] = vxs
+    state[11] = vys
+    state[12] = ir
+    state[13] = rec_left
+
+
+@njit(cache=True, error_model="numpy")
+def init_state(x0, y0, q0, lin_corr, rec_every):
+    """The state of :func:`integrate_span` at step 0: shaft at (x0, y0) at rest, linear DOFs at q0
+    at rest, angles 0, no record written, ``rec_every`` steps to the first."""
+    n_lin = q0.shape[0]
+    lin_state = np.zeros((5, n_lin))
+    lin_state[0, :] = q0
+    lin_state[1, :] = lin_corr * q0
+    state = np.zeros(14)
+    state[2] = 1.0
+    state[4] = 1.0
+    state[6] = 1.0
+    state[8] = x0
+    state[9] = y0
+    state[13] = rec_every
+    return state, lin_state
+
+
+@njit(cache=True, error_model="numpy")
+def integrate(
+    n_steps,
+    dt_s,
+    rec_every,
+    m_shaft,
+    fx_shaft,
+    fy_shaft,
+    x0,
+    y0,
+    lin_phi,
+    lin_minv,
+    lin_corr,
+    q0,
+    sens_w,
+    omega_rad_s,
+    ramp_s,
+    cage_ratio,
+    spin_ratio,
+    cage0_rad,
+    beta_cos,
+    beta_sin,
+    slip,
+    slip_dt_s,
+    k_total,
+    r0_m,
+    a0_m,
+    axial_m,
+    kappa_tab,
+    film_tab,
+    cehl_tab,
+    eta_over_omega,
+    n_outer,
+    n_inner,
+    i_outer,
+    i_inner,
+    def_type,
+    def_cos,
+    def_sin,
+    def_half,
+    def_depth,
+    def_edge,
+    def_ball,
+    def_wincos,
+    def_arc_radius,
+    def_rx_outer,
+    def_rx_inner,
+    def_gate,
+    def_phase,
+    speed_tab,
+    load_tab,
+    acc_out=None,
+):
+    """Integrate the bearing for n_steps of dt_s (kick-drift-kick, see the module docstring).
+
+    Contact force of ball j at angle psi_j (radial unit vector e_j):
+    u_j = (r_shaft - r_housing) . e_j + w_inner(psi_j) - w_outer(psi_j) - drop_j + h_film(psi_j),
+    A_j = sqrt((R0 + u_j)^2 + X_a^2), delta_j = A_j - A0, and for delta_j > 0
+    Q_j = kappa K delta^1.5 + (eta/omega_ext 1.5 kappa K delta^0.5 + C*) d(delta)/dt, Q_j >= 0.
+    Damping forces use the velocities predicted at the end of the step (half kick with the
+    previous force), which keeps them second order.
+    Impulse-method correction: with forces applied as kicks, a stiff linear DOF sampled at the
+    kicks sits at x/tan(x) of its quasi-static displacement (x = omega dt / 2); the contact
+    therefore sees every linear DOF scaled by ``lin_corr`` = tan(x)/x, which makes the
+    quasi-static response exact (velocities are used as they are). The sensor reads the mean
+    acceleration over each step, (v_{n+1} - v_n)/dt, whose time average is zero as it must be.
+    The force evaluation is written once, inline (a call per step would cost more than the
+    physics in reference counting of the array arguments).
+
+    The slip polynomial (cos and sin of the slip angle eps to fourth and fifth order) divides by
+    6, 24 and 120 through :func:`div_by`: the same bits as the division wherever the quotient is
+    normal (eps^4 > 2^-1015); below that (|eps| < 1e-76) 1 - e2/2 and 1 - e2/6 round to 1, to which
+    a quotient below 2^-1000 cannot add anything, so both factors are the same bits too.
+
+    Returns the raw sensor acceleration (m/s^2, every step; in the first n_steps values of
+    ``acc_out`` when it is given and long enough, a reused buffer: a fresh array costs a page fault
+    per 4 kB), and every ``rec_every`` steps the ball loads (N), the cage speed (rad/s) and the
+    shaft displacement (m).
+    """
+    nb = beta_cos.shape[0]
+    n_rec = n_steps // rec_every
+    if acc_out is not None and acc_out.shape[0] >= n_steps:
+        acc = acc_out[:n_steps]
+    else:
+        acc = np.empty(n_steps)
+    rec_force = np.empty((n_rec, nb))
+    rec_cage = np.empty(n_rec)
+    rec_shaft = np.empty((n_rec, 2))
+    state, lin_state = init_state(x0, y0, q0, lin_corr, rec_every)
+    integrate_span(
+        0,
+        n_steps + 1,
+        state,
+        lin_state,
+        acc,
+        0,
+        rec_force,
+        rec_cage,
+        rec_shaft,
+        0,
+        n_rec,
+        n_steps,
+        dt_s,
+        rec_every,
+        m_shaft,
+        fx_shaft,
+        fy_shaft,
+        x0,
+        y0,
+        lin_phi,
+        lin_minv,
+        lin_corr,
+        q0,
+        sens_w,
+        omega_rad_s,
+        ramp_s,
+        cage_ratio,
+        spin_ratio,
+        cage0_rad,
+        beta_cos,
+        beta_sin,
+        slip,
+        slip_dt_s,
+        k_total,
+        r0_m,
+        a0_m,
+        axial_m,
+        kappa_tab,
+        film_tab,
+        cehl_tab,
+        eta_over_omega,
+        n_outer,
+        n_inner,
+        i_outer,
+        i_inner,
+        def_type,
+        def_cos,
+        def_sin,
+        def_half,
+        def_depth,
+        def_edge,
+        def_ball,
+        def_wincos,
+        def_arc_radius,
+        def_rx_outer,
+        def_rx_inner,
+        def_gate,
+        def_phase,
+        speed_tab,
+        load_tab,
+    )
     return acc, rec_force, rec_cage, rec_shaft
 
 
@@ -728,3 +901,38 @@ def lfilter_biquad(b, a, x):
         z1 = xn * b2 - yn * a2
         y[k] = yn
     return y
+
+
+@njit(cache=True, error_model="numpy")
+def transfer_span(x, sec_b, sec_a, z):
+    """The transfer path's output over a span of its input, from and into the sections' state ``z``
+    (n_sec, 2; zeros at the start of a signal): the sum over the sections of their direct form II
+    transposed responses, summed per sample from 0.0 in the sections' order, with the arithmetic of
+    :func:`transfer_polyphase` (consecutive spans give its values bit for bit)."""
+    n = x.shape[0]
+    n_sec = sec_b.shape[0]
+    out = np.empty(n)
+    if n_sec == 0:
+        out[:] = x
+        return out
+    for s in range(n_sec):
+        a0 = sec_a[s, 0]
+        b0 = sec_b[s, 0] / a0
+        b1 = sec_b[s, 1] / a0
+        b2 = sec_b[s, 2] / a0
+        a1 = sec_a[s, 1] / a0
+        a2 = sec_a[s, 2] / a0
+        z0 = z[s, 0]
+        z1 = z[s, 1]
+        for k in range(n):
+            xn = x[k]
+            yn = z0 + b0 * xn
+            z0 = z1 + xn * b1 - yn * a1
+            z1 = xn * b2 - yn * a2
+            if s == 0:
+                out[k] = yn + 0.0  # as a sum started at 0.0: -0.0 becomes +0.0
+            else:
+                out[k] += yn
+        z[s, 0] = z0
+        z[s, 1] = z1
+    return out

@@ -55,10 +55,13 @@ from frbd_data.physics._kernels import (
     OUTER,
     decimate_fir,
     decimate_fir_span,
+    init_state,
     integrate,
+    integrate_span,
     lfilter_biquad,
     polyphase_split,
     transfer_polyphase,
+    transfer_span,
 )
 from frbd_data.physics._kernels_v2 import integrate_v2
 from frbd_data.physics.defects import Spall
@@ -419,41 +422,20 @@ class SimulationResult:
     def time_s(self) -> np.ndarray:
         return np.arange(self.acceleration.shape[0]) / self.fs_hz
 
-    def _speed_table(self) -> np.ndarray:
-        """The kernel's speed table (time from the start of the integration, rad/s, rad)."""
-        op = self.metadata["operating"]
-        t_start = self.metadata["output_start_s"]
-        prof = op.get("speed_profile")
-        if prof:
-            tk, wk = profiles.SpeedProfile(**prof).knot_table(t_start)
-        elif op["ramp_s"] > 0:
-            tk = np.array([0.0, op["ramp_s"]])
-            wk = np.array([0.0, op["speed_rpm"] * 2 * math.pi / 60.0])
-        else:
-            tk, wk = np.array([0.0]), np.array([op["speed_rpm"] * 2 * math.pi / 60.0])
-        return np.column_stack([tk, wk, profiles.cumulative_angle(tk, wk)])
-
     @property
     def speed_trace_rpm(self) -> np.ndarray:
         """Shaft speed (rpm) at each output sample, the speed trace a tachometer would give."""
-        tab = self._speed_table()
-        t = self.time_s + self.metadata["output_start_s"]
-        return np.interp(t, tab[:, 0], tab[:, 1]) * (60.0 / (2 * math.pi))
+        return speed_trace_rpm(self.metadata, self.time_s)
 
     @property
     def shaft_revolutions(self) -> np.ndarray:
-        """Shaft revolutions from the start of the integration at each output sample (the angle
-        the kernel turns the inner race by, so a tachometer pulse is a fixed inner-race angle)."""
-        tab = self._speed_table()
-        t = self.time_s + self.metadata["output_start_s"]
-        return profiles.angle_from_table(t, tab[:, 0], tab[:, 1], tab[:, 2]) / (2 * math.pi)
+        """Shaft revolutions from the start of the integration at each output sample."""
+        return shaft_revolutions(self.metadata, self.time_s)
 
     @property
     def tachometer_v(self) -> np.ndarray:
-        """A once-per-revolution tachometer (TTL, volts): 5 V over the first TACHO_DUTY of every
-        shaft revolution, 0 V otherwise; its rising edges mark whole revolutions."""
-        frac = np.mod(self.shaft_revolutions, 1.0)
-        return np.where(frac < TACHO_DUTY, 5.0, 0.0)
+        """The once-per-revolution tachometer (V) at each output sample (:func:`tachometer_v`)."""
+        return tachometer_v(self.metadata, self.time_s)
 
     def to_recording(self, recording_id: str | None = None):
         """The signal as a :class:`frbd_data.recordings.Recording` (dataset 'frbd_sim'), so that
@@ -483,6 +465,189 @@ class SimulationResult:
             label=md["fault_type"],
             extra={"simulation": {k: v for k, v in md.items() if k != "bearing"}},
         )
+
+
+@dataclass(frozen=True)
+class SignalChunk:
+    """A span of a streamed signal: samples ``start`` to ``start + len(acceleration) - 1`` of the
+    output (in the stream's unit at its rate), with the ball loads, cage speed and shaft
+    displacement at the same samples when the stream records ``outputs``."""
+
+    start: int
+    acceleration: np.ndarray
+    ball_load_n: np.ndarray | None = None
+    cage_speed_rad_s: np.ndarray | None = None
+    shaft_displacement_m: np.ndarray | None = None
+
+
+class SimulationStream:
+    """A simulation run chunk by chunk (:func:`simulate_stream`). ``metadata``, ``fs_hz``,
+    ``unit`` and ``n_samples`` are known before it runs; iterating it simulates and yields the
+    :class:`SignalChunk` objects in order (each iteration runs the simulation again, with the same
+    bits). :meth:`speed_trace_rpm` and :meth:`tachometer_v` give those channels for any span."""
+
+    def __init__(
+        self, metadata, fs_hz, sensor, n_steps, m, i0, n_out, chunk_samples, kernel_args, sections,
+        noise_seed, background, outputs,
+    ):  # fmt: skip
+        self.metadata = metadata
+        self.fs_hz = float(fs_hz)
+        self.unit = sensor.unit
+        self.n_samples = int(n_out)
+        self.chunk_samples = int(chunk_samples)
+        self._sensor = sensor
+        self._plan = (n_steps, m, i0, kernel_args, sections, noise_seed, background, outputs)
+        self._result = None
+
+    @classmethod
+    def of_result(cls, result: SimulationResult, chunk_samples: int) -> SimulationStream:
+        """A stream that hands out a simulated result in chunks (the v2 physics, twins)."""
+        self = cls.__new__(cls)
+        self.metadata = result.metadata
+        self.fs_hz = result.fs_hz
+        self.unit = result.unit
+        self.n_samples = int(result.acceleration.shape[0])
+        self.chunk_samples = int(chunk_samples)
+        self._result = result
+        return self
+
+    def speed_trace_rpm(self, start: int = 0, n: int | None = None) -> np.ndarray:
+        """Shaft speed (rpm) at output samples ``start`` .. ``start + n - 1``."""
+        return speed_trace_rpm(self.metadata, _span_times(self, start, n))
+
+    def tachometer_v(self, start: int = 0, n: int | None = None) -> np.ndarray:
+        """The once-per-revolution tachometer (V) at output samples ``start`` .. ``start + n - 1``."""
+        return tachometer_v(self.metadata, _span_times(self, start, n))
+
+    def __iter__(self):
+        if self._result is not None:
+            r = self._result
+            for j in range(0, self.n_samples, self.chunk_samples):
+                sl = slice(j, j + self.chunk_samples)
+                rec = [
+                    None if a is None else a[sl]
+                    for a in (r.ball_load_n, r.cage_speed_rad_s, r.shaft_displacement_m)
+                ]
+                yield SignalChunk(j, r.acceleration[sl], *rec)
+            return
+        yield from _stream_chunks(self)
+
+
+def _span_times(stream, start: int, n: int | None) -> np.ndarray:
+    if n is None:
+        n = stream.n_samples - start
+    return (start + np.arange(max(int(n), 0))) / stream.fs_hz
+
+
+def _stream_chunks(stream: SimulationStream):
+    """The chunks of a v1 stream: the kernel integrates the steps each chunk needs
+    (:func:`_kernels.integrate_span`), the transfer path filters them with its carried state
+    (:func:`_kernels.transfer_span`) and the decimator computes the chunk's outputs from them and
+    the tail of the last chunk, each output the same sum as in :func:`_transfer_decimate`."""
+    n_steps, m, i0, kargs, sections, noise_seed, background, outputs = stream._plan
+    sensor = stream._sensor
+    rec_every = kargs[1]
+    n_rec = n_steps // rec_every
+    nb = kargs[17].shape[0]  # beta_cos
+    state, lin_state = init_state(kargs[5], kargs[6], kargs[10], kargs[9], rec_every)
+    sec_b = np.array([b for b, _ in sections], dtype=np.float64).reshape(len(sections), 3)
+    sec_a = np.array([a for _, a in sections], dtype=np.float64).reshape(len(sections), 3)
+    z = np.zeros((len(sections), 2))
+    taps = _decimation_taps(m)
+    c0 = 10 * m  # resample_poly's alignment for (1, m): output j sums x[m j + c0 - t] (see _decimate)
+    n_dec = n_steps // m + bool(n_steps % m)
+    j_end = min(i0 + stream.n_samples, n_dec)
+    rng = np.random.default_rng(noise_seed)
+    noise = None
+    std = sensor.noise_std_m_s2
+    if std > 0 and (background is not None or sensor.noise_shape_hz):
+        noise = (
+            _noise(rng, sensor, stream.n_samples, stream.fs_hz)
+            if background is None
+            else recorded_noise(rng, sensor, stream.n_samples, stream.fs_hz, background)
+        )
+    tail = np.zeros(0)
+    tail_base = 0  # full-rate index of tail[0]
+    recs = (np.zeros((0, nb)), np.zeros(0), np.zeros((0, 2)))
+    rec_base = 0  # record index of recs[.][0]
+    step = 0  # the next step of the kernel's loop
+    done = 0  # full-rate samples computed
+    j = i0
+    while j < j_end:
+        j_last = min(j + stream.chunk_samples, j_end) - 1
+        need = min(n_steps, m * (j_last + 10) + 1)
+        acc = np.empty(need - done)
+        rec_start = int(state[12])
+        n_new = max(0, min(n_rec, need // rec_every) - rec_start)
+        new = (np.empty((n_new, nb)), np.empty(n_new), np.empty((n_new, 2)))
+        integrate_span(step, need + 1, state, lin_state, acc, done, *new, rec_start, n_rec, n_steps, *kargs)
+        if not np.all(np.isfinite(acc)):
+            raise FrbdError(
+                "the integration diverged (non-finite acceleration); reduce dt_s or check parameters"
+            )
+        step, done = need + 1, need
+        buf = np.concatenate([tail, transfer_span(acc, sec_b, sec_a, z)])
+        lo = max(0, m * (j - 10))  # the first input of output j
+        win = np.ascontiguousarray(buf[lo - tail_base :])
+        xp = polyphase_split(win, m)
+        sig = decimate_fir_span(xp, xp.shape[0] // m, taps, c0, win.shape[0], j - lo // m, j_last - j + 1, m)
+        keep = max(0, m * (j_last + 1 - 10))
+        tail, tail_base = buf[keep - tail_base :], keep
+        if sensor.gain != 1.0:
+            sig = sig * sensor.gain
+        k0 = j - i0
+        if std > 0:
+            sig = sig + (
+                rng.normal(0.0, std, size=sig.shape[0]) if noise is None else noise[k0 : k0 + sig.shape[0]]
+            )
+        if sensor.unit == "g":
+            sig = sig / G
+        chunk = SignalChunk(k0, sig)
+        if outputs:
+            recs = tuple(np.concatenate([a, b]) for a, b in zip(recs, new, strict=True))
+            sl = slice(j - rec_base, j_last + 1 - rec_base)
+            chunk = SignalChunk(k0, sig, recs[0][sl], recs[1][sl], recs[2][sl])
+            recs = tuple(a[j_last + 1 - rec_base :] for a in recs)
+            rec_base = j_last + 1
+        yield chunk
+        j = j_last + 1
+
+
+def _speed_table(metadata: dict) -> np.ndarray:
+    """The kernel's speed table of a simulation (time from the start of the integration, rad/s,
+    rad), from its metadata: the speed profile, the run-up ``ramp_s`` or the constant speed."""
+    op = metadata["operating"]
+    prof = op.get("speed_profile")
+    if prof:
+        tk, wk = profiles.SpeedProfile(**prof).knot_table(metadata["output_start_s"])
+    elif op["ramp_s"] > 0:
+        tk = np.array([0.0, op["ramp_s"]])
+        wk = np.array([0.0, op["speed_rpm"] * 2 * math.pi / 60.0])
+    else:
+        tk, wk = np.array([0.0]), np.array([op["speed_rpm"] * 2 * math.pi / 60.0])
+    return np.column_stack([tk, wk, profiles.cumulative_angle(tk, wk)])
+
+
+def speed_trace_rpm(metadata: dict, time_s) -> np.ndarray:
+    """Shaft speed (rpm) of a simulation at output times ``time_s`` (s from its first sample)."""
+    tab = _speed_table(metadata)
+    t = np.asarray(time_s, dtype=float) + metadata["output_start_s"]
+    return np.interp(t, tab[:, 0], tab[:, 1]) * (60.0 / (2 * math.pi))
+
+
+def shaft_revolutions(metadata: dict, time_s) -> np.ndarray:
+    """Shaft revolutions of a simulation from the start of its integration at output times
+    ``time_s``: the angle the kernel turns the inner race by, so a tachometer pulse marks a fixed
+    inner-race angle."""
+    tab = _speed_table(metadata)
+    t = np.asarray(time_s, dtype=float) + metadata["output_start_s"]
+    return profiles.angle_from_table(t, tab[:, 0], tab[:, 1], tab[:, 2]) / (2 * math.pi)
+
+
+def tachometer_v(metadata: dict, time_s) -> np.ndarray:
+    """A once-per-revolution tachometer (TTL, volts) at output times ``time_s``: 5 V over the first
+    TACHO_DUTY of every shaft revolution, 0 V otherwise; its rising edges mark whole revolutions."""
+    return np.where(np.mod(shaft_revolutions(metadata, time_s), 1.0) < TACHO_DUTY, 5.0, 0.0)
 
 
 def _clock(angle_deg: float) -> str:
@@ -1172,6 +1337,52 @@ def simulate(
     -------
     SimulationResult
     """
+    return _simulate(
+        bearing, operating, defects, model, duration_s, fs_hz, seed, rig=rig, sensor=sensor,
+        outputs=outputs, background=background, twin_backgrounds=twin_backgrounds,
+    )  # fmt: skip
+
+
+def simulate_stream(
+    bearing: Bearing | str = "6203-2RS",
+    operating: Operating | None = None,
+    defects: Spall | list[Spall] | tuple[Spall, ...] | None = None,
+    model: ModelOptions | None = None,
+    duration_s: float = 1.0,
+    fs_hz: float = 12_000.0,
+    seed: int = 0,
+    *,
+    rig: Rig | None = None,
+    sensor: Sensor | None = None,
+    outputs: bool = False,
+    background: np.ndarray | None = None,
+    chunk_samples: int = 65_536,
+) -> SimulationStream:
+    """:func:`simulate` in chunks of ``chunk_samples`` output samples, for signals too long to hold
+    in memory: iterating the returned :class:`SimulationStream` integrates, filters and decimates
+    one chunk at a time and yields :class:`SignalChunk` objects whose samples, joined, are bit for
+    bit ``simulate(...)``'s with the same arguments. Its memory does not grow with ``duration_s``
+    for the default (v1) physics with white or no sensor noise; a shaped noise (``noise_shape_hz``)
+    or a recorded ``background`` is drawn for the whole signal at once (8 bytes per sample), and
+    the v2 options run :func:`simulate` whole and hand out its result in chunks.
+    """
+    if (
+        isinstance(chunk_samples, bool)
+        or not isinstance(chunk_samples, (int, np.integer))
+        or chunk_samples < 16
+    ):
+        raise FrbdError(f"chunk_samples must be an integer >= 16, got {chunk_samples!r}")
+    return _simulate(
+        bearing, operating, defects, model, duration_s, fs_hz, seed, rig=rig, sensor=sensor,
+        outputs=outputs, background=background, chunk_samples=int(chunk_samples),
+    )  # fmt: skip
+
+
+def _simulate(
+    bearing, operating, defects, model, duration_s, fs_hz, seed, *, rig=None, sensor=None, outputs=False,
+    background=None, twin_backgrounds=(), chunk_samples=None,
+):  # fmt: skip
+    """:func:`simulate`; with ``chunk_samples`` a :class:`SimulationStream` instead of the result."""
     b = catalogue(bearing) if isinstance(bearing, str) else bearing
     if isinstance(b, KinematicBearing):
         raise FrbdError(
@@ -1320,76 +1531,7 @@ def simulate(
     y_s0 = y_h0 - qs0.radial_displacement_m
     fy_shaft = -total_radial
     rec_every = m if outputs else n_steps
-    v2_info = {}
-    if opts.uses_v2 or rig.shaft_support_stiffness_n_m > 0:
-        acc, rec_force, rec_cage, rec_shaft, v2_info = _run_v2(
-            b, op, opts, rig, dlist, qs, lin, step, defs, n_steps, dt, rec_every, omega, cage_ratio,
-            spin_ratio, total_radial, y_s0, lin_minv, q0, sens_w, slip, slip_dt, bs, r0, a0, kappa,
-            film, cehl, eta_over_omega, gate, phase, fs_hz,
-        )  # fmt: skip
-    else:
-        acc, rec_force, rec_cage, rec_shaft = _INTEGRATOR(
-            n_steps,
-            dt,
-            rec_every,
-            rig.shaft_mass_kg,
-            0.0,
-            fy_shaft,
-            0.0,
-            y_s0,
-            lin_phi,
-            lin_minv,
-            lin_corr,
-            q0,
-            sens_w,
-            omega,
-            op.ramp_s,
-            cage_ratio,
-            spin_ratio,
-            -0.5 * math.pi,
-            np.cos(beta),
-            np.sin(beta),
-            slip,
-            slip_dt,
-            bs.k_total,
-            r0,
-            a0,
-            qs.axial_displacement_m,
-            kappa,
-            film,
-            cehl,
-            eta_over_omega,
-            lin["n_outer"],
-            lin["n_inner"],
-            lin["i_outer"],
-            lin["i_inner"],
-            *defs,
-            gate,
-            phase,
-            speed_tab,
-            load_tab,
-            _work_buffer(n_steps, "acc"),  # the kernel's output, consumed below
-        )
-    if not np.all(np.isfinite(acc)):
-        raise FrbdError("the integration diverged (non-finite acceleration); reduce dt_s or check parameters")
     n_out = int(round(duration_s * fs_hz))
-    sections = _transfer_sos(sensor, f_int, compensate=bool(v2_info) and opts.multirate)
-    sig = _transfer_decimate(acc, sections, m, i0, n_out)  # only the kept samples
-    if sensor.gain != 1.0:
-        sig = sig * sensor.gain
-
-    def measured(clean: np.ndarray, bg: np.ndarray | None, rng) -> np.ndarray:
-        """The sensor's reading: ``clean`` plus the noise (``bg`` recorded, None synthetic)."""
-        out = clean
-        if sensor.noise_std_m_s2 > 0:
-            if bg is None:
-                out = clean + _noise(rng, sensor, clean.shape[0], fs_hz)
-            else:
-                out = clean + recorded_noise(rng, sensor, clean.shape[0], fs_hz, bg)
-        return out / G if sensor.unit == "g" else out
-
-    twins = tuple(measured(sig, bg, np.random.default_rng(streams[1])) for bg in twin_backgrounds)
-    sig = measured(sig, background, rng_noise)
     freqs = b.frequencies(op.speed_rpm)
     meta = {
         "bearing": b,
@@ -1424,6 +1566,86 @@ def simulate(
         "ftf_hz": freqs.ftf_hz,
         "static_ball_load_max_n": float(np.max(qs.ball_load_n)),
     }
+    kernel_args = (
+        dt,
+        rec_every,
+        rig.shaft_mass_kg,
+        0.0,
+        fy_shaft,
+        0.0,
+        y_s0,
+        lin_phi,
+        lin_minv,
+        lin_corr,
+        q0,
+        sens_w,
+        omega,
+        op.ramp_s,
+        cage_ratio,
+        spin_ratio,
+        -0.5 * math.pi,
+        np.cos(beta),
+        np.sin(beta),
+        slip,
+        slip_dt,
+        bs.k_total,
+        r0,
+        a0,
+        qs.axial_displacement_m,
+        kappa,
+        film,
+        cehl,
+        eta_over_omega,
+        lin["n_outer"],
+        lin["n_inner"],
+        lin["i_outer"],
+        lin["i_inner"],
+        *defs,
+        gate,
+        phase,
+        speed_tab,
+        load_tab,
+    )
+    use_v2 = opts.uses_v2 or rig.shaft_support_stiffness_n_m > 0
+    if chunk_samples is not None and not use_v2:
+        sections = _transfer_sos(sensor, f_int)
+        if m > 1 and all(b_.shape == a_.shape == (3,) for b_, a_ in sections):
+            return SimulationStream(
+                meta, fs_hz, sensor, n_steps, m, i0, n_out, int(chunk_samples), kernel_args, sections,
+                streams[1], background, outputs,
+            )  # fmt: skip
+    v2_info = {}
+    if use_v2:
+        acc, rec_force, rec_cage, rec_shaft, v2_info = _run_v2(
+            b, op, opts, rig, dlist, qs, lin, step, defs, n_steps, dt, rec_every, omega, cage_ratio,
+            spin_ratio, total_radial, y_s0, lin_minv, q0, sens_w, slip, slip_dt, bs, r0, a0, kappa,
+            film, cehl, eta_over_omega, gate, phase, fs_hz,
+        )  # fmt: skip
+    else:
+        acc, rec_force, rec_cage, rec_shaft = _INTEGRATOR(
+            n_steps,
+            *kernel_args,
+            _work_buffer(n_steps, "acc"),  # the kernel's output, consumed below
+        )
+    if not np.all(np.isfinite(acc)):
+        raise FrbdError("the integration diverged (non-finite acceleration); reduce dt_s or check parameters")
+    sections = _transfer_sos(sensor, f_int, compensate=bool(v2_info) and opts.multirate)
+    sig = _transfer_decimate(acc, sections, m, i0, n_out)  # only the kept samples
+    if sensor.gain != 1.0:
+        sig = sig * sensor.gain
+
+    def measured(clean: np.ndarray, bg: np.ndarray | None, rng) -> np.ndarray:
+        """The sensor's reading: ``clean`` plus the noise (``bg`` recorded, None synthetic)."""
+        out = clean
+        if sensor.noise_std_m_s2 > 0:
+            if bg is None:
+                out = clean + _noise(rng, sensor, clean.shape[0], fs_hz)
+            else:
+                out = clean + recorded_noise(rng, sensor, clean.shape[0], fs_hz, bg)
+        return out / G if sensor.unit == "g" else out
+
+    twins = tuple(measured(sig, bg, np.random.default_rng(streams[1])) for bg in twin_backgrounds)
+    sig = measured(sig, background, rng_noise)
     if v2_info:
         meta["physics_v2"] = v2_info
     extra = {}
@@ -1435,9 +1657,12 @@ def simulate(
             shaft_displacement_m=rec_shaft[j0 : j0 + n_out],
             film_profile=film_detail,
         )
-    return SimulationResult(
+    result = SimulationResult(
         acceleration=sig, fs_hz=fs_hz, unit=sensor.unit, metadata=meta, twins=twins, **extra
     )
+    if chunk_samples is not None:
+        return SimulationStream.of_result(result, int(chunk_samples))
+    return result
 
 
 _FAULT_TYPE = {"inner": "inner", "outer": "outer", "ball": "rolling_element"}
