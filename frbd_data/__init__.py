@@ -51,11 +51,16 @@ _EXPORTS = {
     "SimulationResult": ".physics.simulator",
     "convergence_check": ".physics.simulator",
     "simulate": ".physics.simulator",
+    "simulate_stream": ".physics.simulator",
+    "SimulationStream": ".physics.simulator",
+    "SpeedProfile": ".physics.profiles",
+    "LoadProfile": ".physics.profiles",
     # calibration to a machine
     "Calibration": ".calibration",
     "calibrate": ".calibration",
     # declarative sweeps into Parquet datasets
     "save_simulation": ".datasets.io",
+    "save_stream": ".datasets.io",
     "SweepConfig": ".datasets.config",
     "SweepSpec": ".datasets.config",
     "apply_calibration": ".datasets.config",

@@ -18,6 +18,19 @@ from frbd_data.cli import echo_json, physics_option, plugin
 )
 @click.option("--axial-load-n", type=float, default=0.0, show_default=True, help="Axial load, N.")
 @click.option(
+    "--speed-profile",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="CSV with columns time_s,speed_rpm: the speed, piecewise linear in time from the start of the "
+    "signal (replaces --rpm; the output gets tachometer and speed channels).",
+)
+@click.option(
+    "--load-profile",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="CSV with columns time_s,load_n: the radial load, piecewise linear in time (replaces --load-n).",
+)
+@click.option(
     "--defect",
     type=click.Choice(["none", "outer", "inner", "ball"]),
     default="outer",
@@ -67,6 +80,8 @@ def simulate(
     speed_rpm,
     load_n,
     axial_load_n,
+    speed_profile,
+    load_profile,
     defect,
     depth_mm,
     length_mm,
@@ -90,15 +105,17 @@ def simulate(
 
     Defaults are the paper's: SKF 6203-2RS at 1797 rpm and 50 N, flexible races with grease,
     outer-race spall H 0.3, L 0.4, r 0.15 mm at the load-zone centre, the default model (physics
-    v1); --physics turns on the simulator v2 options.
+    v1); --physics turns on the simulator v2 options. The signal is simulated and written in
+    chunks, so an hour-long signal needs no more memory than a second (the plot shows its first
+    10 seconds).
     """
 
     from frbd_data.bearings import load_bearing
     from frbd_data.datasets.io import SUFFIXES
     from frbd_data.errors import check_output_path
     from frbd_data.physics.defects import Spall
-    from frbd_data.physics.simulator import Operating, Sensor, model_for
-    from frbd_data.physics.simulator import simulate as run_simulation
+    from frbd_data.physics.profiles import LoadProfile, SpeedProfile
+    from frbd_data.physics.simulator import Operating, Sensor, model_for, simulate_stream
 
     if out is not None:
         check_output_path(out, overwrite, "output", SUFFIXES)
@@ -108,9 +125,11 @@ def simulate(
         plot_simulation = plugin("frbd.plots", "simulation")  # before simulating: fail early
     b = load_bearing(bearing_name)
     d = None if defect == "none" else Spall(defect, depth_mm, length_mm, edge_radius_mm, angle_deg)
-    result = run_simulation(
+    speed = SpeedProfile.from_csv(speed_profile) if speed_profile is not None else None
+    load = LoadProfile.from_csv(load_profile) if load_profile is not None else None
+    stream = simulate_stream(
         b,
-        Operating(speed_rpm, load_n, axial_load_n, slip=slip),
+        Operating(speed_rpm, load_n, axial_load_n, slip=slip, speed_profile=speed, load_profile=load),
         d,
         model_for(physics, races, lubrication),
         duration_s,
@@ -118,18 +137,23 @@ def simulate(
         seed,
         sensor=Sensor(noise_std_m_s2=noise_m_s2, unit=unit),
     )
+    stats = _Stats(stream, keep=int(PLOT_MAX_S * fs_hz) if plot_simulation is not None else 0)
     if out is not None:
-        from frbd_data.datasets.io import save_simulation
+        from frbd_data.datasets.io import save_stream
 
-        save_simulation(result, out, overwrite=overwrite)
+        save_stream(stats, out, overwrite=overwrite)
+    else:
+        for _ in stats:
+            pass
     if plot_simulation is not None:
-        plot_simulation(result, plot, overwrite=overwrite)
-    x = result.acceleration
-    md = result.metadata
+        plot_simulation(stats.head(), plot, overwrite=overwrite)
+    md = stream.metadata
     summary = {
         "bearing": b.name,
-        "speed_rpm": speed_rpm,
-        "load_n": load_n,
+        "speed_rpm": md["speed_rpm"],
+        "load_n": md["load_n"],
+        "speed_profile": speed_profile,
+        "load_profile": load_profile,
         "defect": defect,
         "variant": md["variant"],
         "physics": physics,
@@ -137,8 +161,8 @@ def simulate(
         "duration_s": duration_s,
         "seed": seed,
         "unit": unit,
-        "rms": float(np.sqrt(np.mean(x * x))),
-        "max": float(np.max(np.abs(x))),
+        "rms": stats.rms,
+        "max": stats.max,
         "dt_s": md["dt_s"],
         "bpfo_hz": md["bpfo_hz"],
         "bpfi_hz": md["bpfi_hz"],
@@ -151,10 +175,57 @@ def simulate(
         echo_json(summary)
         return
     click.echo(
-        f"{b.name} {md['variant']} {defect} at {speed_rpm:g} rpm, {load_n:g} N: {x.size} samples at "
+        f"{b.name} {md['variant']} {defect} at {md['speed_rpm']:g} rpm{' (mean)' if speed else ''}, "
+        f"{md['load_n']:g} N{' (mean)' if load else ''}: {stream.n_samples} samples at "
         f"{fs_hz:g} Hz; RMS {summary['rms']:.4g} {unit}, MAX {summary['max']:.4g} {unit} "
         f"(dt {md['dt_s']:.3g} s)"
     )
     for label, p in (("signal", out), ("plot", plot)):
         if p:
             click.echo(f"{label}: {p}")
+
+
+#: the plot of ``frbd simulate`` shows (and diagnoses) at most this many seconds of the signal
+PLOT_MAX_S = 10.0
+
+
+class _Stats:
+    """A pass-through of a SimulationStream's chunks that sums the squares and tracks the
+    largest magnitude of the samples, and keeps the first ``keep`` samples for the plot."""
+
+    def __init__(self, stream, keep: int = 0):
+        self._stream = stream
+        self._keep = keep
+        self._head: list[np.ndarray] = []
+        self._sum2 = 0.0
+        self._max = 0.0
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+    def __iter__(self):
+        self._head, self._sum2, self._max, kept = [], 0.0, 0.0, 0
+        for chunk in self._stream:
+            x = chunk.acceleration
+            self._sum2 += float(np.dot(x, x))
+            self._max = max(self._max, float(np.max(np.abs(x), initial=0.0)))
+            if kept < self._keep:
+                self._head.append(x[: self._keep - kept])
+                kept += self._head[-1].shape[0]
+            yield chunk
+
+    @property
+    def rms(self) -> float:
+        return float(np.sqrt(self._sum2 / max(self._stream.n_samples, 1)))
+
+    @property
+    def max(self) -> float:
+        return self._max
+
+    def head(self):
+        """The first ``keep`` samples as a SimulationResult (for the plot)."""
+        from frbd_data.physics.simulator import SimulationResult
+
+        x = np.concatenate(self._head)
+        md = {**self._stream.metadata, "duration_s": x.shape[0] / self._stream.fs_hz}
+        return SimulationResult(acceleration=x, fs_hz=self._stream.fs_hz, unit=self._stream.unit, metadata=md)

@@ -4,7 +4,10 @@
   readable reference the kernels are tested against);
 * :mod:`~frbd_data.physics.defects`: arc-edged spalls (:class:`Spall`) and their depth profile;
 * :mod:`~frbd_data.physics._kernels`: every ``@njit(cache=True)`` function, on plain arrays;
-* :mod:`~frbd_data.physics.simulator`: the configuration dataclasses and :func:`simulate`.
+* :mod:`~frbd_data.physics.profiles`: speed and load profiles (:class:`SpeedProfile`,
+  :class:`LoadProfile`), piecewise linear in time;
+* :mod:`~frbd_data.physics.simulator`: the configuration dataclasses, :func:`simulate` and
+  :func:`simulate_stream` (the same signal in chunks).
 
 Depends on :mod:`frbd_data.bearings` and :mod:`frbd_data.recordings` (a result converts to a
 :class:`~frbd_data.recordings.recording.Recording`).
@@ -14,6 +17,8 @@ from frbd_data._lazy import lazy_exports
 
 _EXPORTS = {
     "Spall": ".defects",
+    "SpeedProfile": ".profiles",
+    "LoadProfile": ".profiles",
     **{
         name: ".simulator"
         for name in (
@@ -23,8 +28,10 @@ _EXPORTS = {
             "Rig",
             "Sensor",
             "SimulationResult",
+            "SimulationStream",
             "convergence_check",
             "simulate",
+            "simulate_stream",
         )
     },
 }
