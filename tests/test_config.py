@@ -158,7 +158,7 @@ def test_impossible_value_names_the_field():
 def test_unknown_key_with_close_match():
     d = with_(operating={"sped_rpm": 3})
     msg = error(d)
-    assert msg.startswith("x.yaml: operating.sped_rpm: unknown key; did you mean 'speed_rpm'?")
+    assert msg.startswith("x.yaml: operating.sped_rpm: unknown key; did you mean 'speed_rpm'")
     d = with_(sweep=[{"methd": "grid"}])
     assert "sweep.0.methd: unknown key; did you mean 'method'?" in error(d)
 

@@ -83,7 +83,7 @@ def sweep(config, out, overrides, calibration, workers, scheduler, overwrite, dr
             "dataset": spec.name,
             "config_sha256": spec.config_sha256,
             "simulations": len(sims),
-            "signals": len(sims) * spec.n_segments,
+            "signals": len(sims) * spec.signals_per_simulation,
             "samples_per_signal": spec.segment_samples,
             "parts": n_parts,
             "part_size": spec.part_size,

@@ -103,6 +103,7 @@ from pydantic import (
 from frbd_data.bearings import Bearing, load_bearing
 from frbd_data.errors import FrbdError, UnknownNameError
 from frbd_data.physics.defects import Spall
+from frbd_data.physics.growth import SpallGrowth
 from frbd_data.physics.simulator import Lubricant, ModelOptions, Operating, Rig, Sensor
 
 __all__ = [
@@ -139,6 +140,187 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
+_SHA256 = r"^[0-9a-f]{64}$"
+#: knots per period of a tabulated sinusoidal profile (SpeedProfile.sinusoidal's default)
+SINE_POINTS_PER_PERIOD = 64
+
+
+class _Ramp(_Strict):
+    duration_s: float = Field(gt=0, description="length of the ramp, s")
+    start_s: float = Field(0.0, ge=0, description="start of the ramp from the start of the signal, s")
+
+
+class SpeedRampConfig(_Ramp):
+    """A run-up or run-down: ``start_rpm`` to ``end_rpm`` over ``duration_s`` from ``start_s``."""
+
+    start_rpm: float = Field(ge=0)
+    end_rpm: float = Field(ge=0)
+
+
+class LoadRampConfig(_Ramp):
+    """A load ramp: ``start_n`` to ``end_n`` over ``duration_s`` from ``start_s``."""
+
+    start_n: float = Field(ge=0)
+    end_n: float = Field(ge=0)
+
+
+class _Sine(_Strict):
+    amplitude_fraction: float = Field(ge=0, lt=1, description="amplitude / mean")
+    frequency_hz: float = Field(gt=0)
+    duration_s: float | None = Field(None, gt=0, description="tabulated span, s (null: the signal's)")
+
+
+class SpeedSineConfig(_Sine):
+    """``mean_rpm (1 + amplitude_fraction sin(2 pi frequency_hz t))``."""
+
+    mean_rpm: float = Field(gt=0)
+
+
+class LoadSineConfig(_Sine):
+    """``mean_n (1 + amplitude_fraction sin(2 pi frequency_hz t))``."""
+
+    mean_n: float = Field(ge=0)
+
+
+class SpeedTableConfig(_Strict):
+    time_s: list[float] = Field(min_length=1)
+    speed_rpm: list[float] = Field(min_length=1)
+
+
+class LoadTableConfig(_Strict):
+    time_s: list[float] = Field(min_length=1)
+    load_n: list[float] = Field(min_length=1)
+
+
+class _ProfileConfig(_Strict):
+    """A profile given in one of four forms (exactly one key): ``ramp``, ``sinusoidal``,
+    ``table`` or ``csv`` (a file, relative to the config; its ``sha256`` is filled in and enters
+    the config hash in place of its path)."""
+
+    csv: str | None = None
+    sha256: str | None = Field(None, pattern=_SHA256)
+
+    @model_validator(mode="after")
+    def _one_form(self):
+        given = [k for k in ("ramp", "sinusoidal", "table", "csv") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(
+                "a profile is exactly one of ramp, sinusoidal, table or csv"
+                + (f", got {', '.join(given)}" if given else "")
+            )
+        if self.sha256 is not None and self.csv is None:
+            raise ValueError("sha256 is the checksum of a csv profile")
+        return self
+
+    def jsonable(self) -> dict:
+        """The compact form (the config's canonical JSON)."""
+        return self.model_dump(mode="json", exclude_none=True)
+
+    def __str__(self) -> str:
+        form = next(k for k in ("ramp", "sinusoidal", "table", "csv") if getattr(self, k) is not None)
+        if form == "csv":
+            return f"csv:{Path(self.csv).name}"
+        v = getattr(self, form)
+        if form == "table":
+            return f"table:{len(v.time_s)}_knots"
+        items = ",".join(f"{k}={x:g}" for k, x in v.model_dump(exclude_none=True).items())
+        return f"{form}({items})"
+
+
+def _sine_knots(mean: float, frac: float, f_hz: float, duration_s: float) -> tuple[list, list]:
+    import numpy as np
+
+    n = int(math.ceil(duration_s * f_hz * SINE_POINTS_PER_PERIOD)) + 1
+    t = np.linspace(0.0, duration_s, n)
+    return t.tolist(), (mean * (1.0 + frac * np.sin(2 * math.pi * f_hz * t))).tolist()
+
+
+def _ramp_knots(a: float, b: float, duration_s: float, start_s: float) -> tuple[list, list]:
+    if start_s > 0:
+        return [0.0, start_s, start_s + duration_s], [a, a, b]
+    return [0.0, duration_s], [a, b]
+
+
+class SpeedProfileConfig(_ProfileConfig):
+    """A speed profile (:class:`frbd_data.physics.profiles.SpeedProfile`)."""
+
+    ramp: SpeedRampConfig | None = None
+    sinusoidal: SpeedSineConfig | None = None
+    table: SpeedTableConfig | None = None
+
+    def build(self, duration_s: float):
+        from frbd_data.physics.profiles import SpeedProfile
+
+        if self.ramp is not None:
+            r = self.ramp
+            return SpeedProfile.ramp(r.start_rpm, r.end_rpm, r.duration_s, r.start_s)
+        if self.sinusoidal is not None:
+            s = self.sinusoidal
+            return SpeedProfile.sinusoidal(
+                s.mean_rpm, s.amplitude_fraction, s.frequency_hz, s.duration_s or duration_s
+            )
+        if self.table is not None:
+            return SpeedProfile(tuple(self.table.time_s), tuple(self.table.speed_rpm), "table")
+        return _csv_profile("speed", self.csv, self.sha256)
+
+
+class LoadProfileConfig(_ProfileConfig):
+    """A radial load profile (:class:`frbd_data.physics.profiles.LoadProfile`)."""
+
+    ramp: LoadRampConfig | None = None
+    sinusoidal: LoadSineConfig | None = None
+    table: LoadTableConfig | None = None
+
+    def build(self, duration_s: float):
+        from frbd_data.physics.profiles import LoadProfile
+
+        if self.ramp is not None:
+            r = self.ramp
+            return LoadProfile(*_ramp_knots(r.start_n, r.end_n, r.duration_s, r.start_s))
+        if self.sinusoidal is not None:
+            s = self.sinusoidal
+            return LoadProfile(
+                *_sine_knots(s.mean_n, s.amplitude_fraction, s.frequency_hz, s.duration_s or duration_s)
+            )
+        if self.table is not None:
+            return LoadProfile(tuple(self.table.time_s), tuple(self.table.load_n))
+        return _csv_profile("load", self.csv, self.sha256)
+
+
+@functools.lru_cache(maxsize=32)
+def _csv_profile(kind: str, path: str, sha256: str | None):
+    """A CSV profile, read once per process (its checksum was checked when the spec was built)."""
+    from frbd_data.physics.profiles import LoadProfile, SpeedProfile
+
+    return (SpeedProfile if kind == "speed" else LoadProfile).from_csv(path)
+
+
+PROFILE_PATHS = {"operating.speed_profile": SpeedProfileConfig, "operating.load_profile": LoadProfileConfig}
+
+
+def _resolve_profile(value, base_dir, loc: tuple) -> tuple[Any, list]:
+    """A profile config with its CSV file (if any) resolved: absolute path, checksum checked or
+    filled in, content read and checked. Returns (profile, problems)."""
+    if not isinstance(value, _ProfileConfig) or value.csv is None:
+        return value, []
+    from frbd_data.recordings.loaders import file_sha256
+
+    p = Path(value.csv).expanduser()
+    if not p.is_absolute() and base_dir is not None and (Path(base_dir) / p).exists():
+        p = Path(base_dir) / p
+    if not p.is_file():
+        return None, [((*loc, "csv"), f"profile '{value.csv}' does not exist")]
+    sha = file_sha256(p)
+    if value.sha256 is not None and value.sha256 != sha:
+        return None, [((*loc, "sha256"), f"'{p.name}' has sha256 {sha[:12]}..., not {value.sha256[:12]}...")]
+    out = value.model_copy(update={"csv": str(p.resolve()), "sha256": sha})
+    try:
+        out.build(1.0)
+    except FrbdError as exc:
+        return None, [(loc, str(exc))]
+    return out, []
+
+
 class OperatingConfig(_Strict):
     """Operating condition (:class:`frbd_data.Operating`)."""
 
@@ -150,6 +332,12 @@ class OperatingConfig(_Strict):
     ramp_s: float = Field(_default(Operating, "ramp_s"), ge=0, description="run-up from rest, s")
     slip: float = Field(_default(Operating, "slip"), ge=0, le=0.1, description="ball slip, fraction")
     gravity: bool = _default(Operating, "gravity")
+    speed_profile: SpeedProfileConfig | None = Field(
+        None, description="speed varying with time (ramp, sinusoidal, table or csv); speed_rpm unused"
+    )
+    load_profile: LoadProfileConfig | None = Field(
+        None, description="radial load varying with time (ramp, sinusoidal, table or csv); load_n unused"
+    )
 
 
 class DefectConfig(_Strict):
@@ -252,6 +440,8 @@ _HASH_OMITTED_DEFAULTS = {
         )
     },
     "rig": {"shaft_support_stiffness_n_m": _default(Rig, "shaft_support_stiffness_n_m")},
+    # speed and load profiles (issue 14)
+    "operating": {"speed_profile": None, "load_profile": None},
 }
 
 
@@ -348,6 +538,47 @@ class BackgroundConfig(_Strict):
     sha256: str | None = Field(None, pattern=r"^[0-9a-f]{64}$")
 
 
+class GrowthConfig(_Strict):
+    """How the spall grows (:class:`frbd_data.physics.growth.SpallGrowth`)."""
+
+    law: Literal["exponential", "power"] = "exponential"
+    initial_length_mm: float = Field(gt=0, description="spall length at time 0, mm")
+    final_length_mm: float = Field(gt=0, description="spall length at the end of life, mm")
+    exponent: float | None = Field(None, gt=0, description="power law: n of dL/dt = C L^n (not 1)")
+    initial_depth_mm: float | None = Field(None, gt=0, description="depth at time 0 (null: defect.depth_mm)")
+    final_depth_mm: float | None = Field(None, gt=0, description="depth at the end of life (null: initial)")
+
+
+class RunToFailureConfig(_Strict):
+    """A run-to-failure series: every case (and replicate) of the sweep is one run of ``snapshots``
+    signals of ``duration_s``, one every ``interval_s`` of machine time, while the spall grows."""
+
+    snapshots: int = Field(ge=2, description="signals per run")
+    interval_s: float = Field(gt=0, description="machine time between two snapshots, s")
+    life_s: float | None = Field(
+        None, gt=0, description="end of life, s from the start of the run (null: the last snapshot's time)"
+    )
+    growth: GrowthConfig
+
+
+@dataclass(frozen=True)
+class RunToFailure:
+    """A validated run-to-failure series: snapshot times and the growth law."""
+
+    snapshots: int
+    interval_s: float
+    growth: SpallGrowth
+
+    @property
+    def life_s(self) -> float:
+        return self.growth.life_s
+
+    @property
+    def times_s(self) -> tuple[float, ...]:
+        """Machine time of each snapshot (s from the start of the run)."""
+        return tuple(k * self.interval_s for k in range(self.snapshots))
+
+
 @dataclass(frozen=True)
 class BackgroundSpec:
     """A validated recorded background: the resolved file and how it is read."""
@@ -415,6 +646,7 @@ class SweepConfig(_Strict):
     rig: RigConfig = Field(default_factory=RigConfig)
     sensor: SensorConfig = Field(default_factory=SensorConfig)
     background: BackgroundConfig | None = None
+    run_to_failure: RunToFailureConfig | None = None
     axes: dict[str, AxisValue] = Field(default_factory=dict)
     sweep: list[BlockConfig] = Field(min_length=1)
 
@@ -527,6 +759,9 @@ class SweepSpec:
     source: str = field(default="config", compare=False)
     _sections: Mapping = field(default=None, compare=False, repr=False)
     background: BackgroundSpec | None = None
+    #: channels of every simulation: ``acc``, and ``tacho`` and ``speed`` when a speed profile is used
+    channels: tuple[str, ...] = ("acc",)
+    run_to_failure: RunToFailure | None = None
 
     @property
     def n_samples(self) -> int:
@@ -539,6 +774,11 @@ class SweepSpec:
         if self.segment_s is None:
             return 1
         return int(math.floor(self.duration_s / self.segment_s + 1e-9))
+
+    @property
+    def signals_per_simulation(self) -> int:
+        """Rows of the dataset per simulation: segments x channels."""
+        return self.n_segments * len(self.channels)
 
     @property
     def segment_samples(self) -> int:
@@ -556,7 +796,7 @@ class SweepSpec:
         items = overrides.items() if isinstance(overrides, Mapping) else overrides
         for path, value in items:
             _set_in(sec, path.split("."), value)
-        return _case(self.bearing, sec)
+        return _case(self.bearing, sec, self.duration_s)
 
 
 # ---- axis names -------------------------------------------------------------------------
@@ -820,18 +1060,31 @@ def _set_in(tree: dict, parts: list[str], value) -> None:
     _set_in(nxt, parts[1:], value)
 
 
-def _case(bearing: Bearing, sec: Mapping) -> Case:
+def _case(bearing: Bearing, sec: Mapping, duration_s: float) -> Case:
     d = sec["defect"]
     defects = () if d["location"] == "none" else (Spall(**d),)
     m = dict(sec["model"])
     m["lubricant"] = Lubricant(**m["lubricant"])
     s = {k: tuple(v) if isinstance(v, list) else v for k, v in sec["sensor"].items()}
+    op = dict(sec["operating"])
+    for path, cls in PROFILE_PATHS.items():
+        key = path.split(".")[1]
+        if isinstance(op.get(key), dict):
+            op[key] = cls.model_validate(op[key])
+        if op.get(key) is not None:
+            op[key] = op[key].build(duration_s)
+    opts = ModelOptions(**m)
+    rig = Rig(**sec["rig"])
+    if (op.get("speed_profile") or op.get("load_profile")) and (
+        opts.uses_v2 or rig.shaft_support_stiffness_n_m > 0
+    ):
+        raise FrbdError("speed and load profiles run with the v1 physics: turn the v2 model options off")
     return Case(
         bearing=bearing,
-        operating=Operating(**sec["operating"]),
+        operating=Operating(**op),
         defects=defects,
-        model=ModelOptions(**m),
-        rig=Rig(**sec["rig"]),
+        model=opts,
+        rig=rig,
         sensor=Sensor(**s),
     )
 
@@ -852,12 +1105,24 @@ def _bearing_identity(b: Bearing) -> dict:
     return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in d.items()}
 
 
+def _without_csv_paths(obj):
+    """``obj`` with the path of every CSV profile left out (its sha256 stands for it)."""
+    if isinstance(obj, Mapping):
+        if "csv" in obj and "sha256" in obj:
+            return {k: _without_csv_paths(v) for k, v in obj.items() if k != "csv"}
+        return {k: _without_csv_paths(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_without_csv_paths(v) for v in obj]
+    return obj
+
+
 def config_sha256(config: Mapping, bearing: Bearing) -> str:
     """SHA-256 of the canonical config (without ``description`` and the background's path: its
     checksum stands for it) and the bearing's geometry."""
     material = {k: v for k, v in config.items() if k != "description"}
     if isinstance(material.get("background"), Mapping):
         material["background"] = {k: v for k, v in material["background"].items() if k != "file"}
+    material = _without_csv_paths(material)
     text = json.dumps({"config": material, "bearing": _bearing_identity(bearing)}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -871,10 +1136,13 @@ def _build(cfg: SweepConfig, *, bearing=None, source="config", base_dir=None) ->
         except (FrbdError, UnknownNameError) as exc:
             problems.append((("bearing",), str(exc)))
     common: list[Axis] = []
+    resolved: dict[tuple, Axis] = {}  # canonical location of an axis setting a profile -> the axis
     for name, ax in cfg.axes.items():
         a, p = _axis_problems(("axes", name), name, ax, None)
         problems += p
         if a is not None:
+            a, p = _resolve_axis(a, ("axes", name), base_dir, resolved)
+            problems += p
             common.append(a)
     blocks: list[Block] = []
     for bi, bc in enumerate(cfg.sweep):
@@ -884,6 +1152,8 @@ def _build(cfg: SweepConfig, *, bearing=None, source="config", base_dir=None) ->
             a, p = _axis_problems((*loc, "axes", name), name, ax, bc.method)
             problems += p
             if a is not None:
+                a, p = _resolve_axis(a, (*loc, "axes", name), base_dir, resolved)
+                problems += p
                 axes.append(a)
         seen: dict[str, str] = {}
         for a in axes:
@@ -921,15 +1191,34 @@ def _build(cfg: SweepConfig, *, bearing=None, source="config", base_dir=None) ->
         background, p = _background_spec(cfg.background, base_dir, cfg.fs_hz)
         problems += p
     sections = {k: getattr(cfg, k).model_dump() for k in SECTIONS}
+    for path in PROFILE_PATHS:  # the profile models themselves, their CSV files resolved
+        key = path.split(".")[1]
+        value, p = _resolve_profile(getattr(cfg.operating, key), base_dir, ("operating", key))
+        problems += p
+        sections["operating"][key] = value
+    rtf, p = _run_to_failure(cfg, blocks)
+    problems += p
+    if rtf is not None:  # the base case is the run's first snapshot (its edge radius checked against it)
+        sections["defect"]["length_mm"] = rtf.growth.initial_length_mm
+        sections["defect"]["depth_mm"] = rtf.growth.initial_depth_mm
     base = None
     if bearing is not None:
         try:
-            base = _case(bearing, sections)
+            base = _case(bearing, sections, cfg.duration_s)
         except FrbdError as exc:
             problems.append(((_section_of(str(exc)),), str(exc)))
     if problems:
         raise FrbdError(_one_line(source, problems, single))
     canonical = cfg.model_dump(mode="json")
+    for key in ("speed_profile", "load_profile"):
+        if sections["operating"][key] is not None:
+            canonical["operating"][key] = sections["operating"][key].jsonable()
+    for where, a in resolved.items():
+        node = canonical
+        for k in where:
+            node = node[k]
+        node.clear()
+        node.update(_canonical_axis(a))
     for sec, fields in _HASH_OMITTED_DEFAULTS.items():
         for k, v in fields.items():
             if canonical[sec].get(k) == v:
@@ -938,6 +1227,16 @@ def _build(cfg: SweepConfig, *, bearing=None, source="config", base_dir=None) ->
         del canonical["background"]  # a config without one keeps its hash
     else:
         canonical["background"].update(file=background.path, sha256=background.sha256)
+    if rtf is None:
+        del canonical["run_to_failure"]  # a config without one keeps its hash
+    speed_profiles = sections["operating"]["speed_profile"] is not None or any(
+        v is not None
+        for b in blocks
+        for a in b.axes
+        for j, path in enumerate(a.paths)
+        if path == "operating.speed_profile"
+        for v in (row[j] for row in a.values)
+    )
     sha = config_sha256(canonical, bearing)
     # the seeds: the same draws and signal seeds with any background (a recorded noise in place of
     # the synthetic one changes the noise only: the corpus and its twin share every simulation)
@@ -954,7 +1253,7 @@ def _build(cfg: SweepConfig, *, bearing=None, source="config", base_dir=None) ->
     n_seg = 1 if cfg.segment_s is None else int(math.floor(cfg.duration_s / cfg.segment_s + 1e-9))
     n_sims = sum(
         math.prod(len(a.grid()) for a in b.axes if a.listed) * (b.samples or 1) * b.replicates for b in blocks
-    )
+    ) * (rtf.snapshots if rtf is not None else 1)
     by_bytes = max(1, (ROW_GROUP_BYTES // (4 * n_seg_samples)) // n_seg)
     part_size = cfg.part_size or max(1, min(by_bytes, math.ceil(n_sims / MIN_PARTS)))
     return SweepSpec(
@@ -973,8 +1272,92 @@ def _build(cfg: SweepConfig, *, bearing=None, source="config", base_dir=None) ->
         config=types.MappingProxyType(canonical),
         source=source,
         _sections=types.MappingProxyType(sections),
+        channels=("acc", "tacho", "speed") if speed_profiles else ("acc",),
+        run_to_failure=rtf,
         background=background,
     )
+
+
+def _resolve_axis(a: Axis, loc: tuple, base_dir, resolved: dict) -> tuple[Axis, list[Problem]]:
+    """An axis with the CSV files of its profile values resolved; records it in ``resolved``
+    under its location in the canonical config (whose values are rewritten from it)."""
+    idx = [j for j, path in enumerate(a.paths) if path in PROFILE_PATHS]
+    if not idx:
+        return a, []
+    problems: list[Problem] = []
+    values = []
+    for i, row in enumerate(a.values):
+        row = list(row)
+        for j in idx:
+            row[j], p = _resolve_profile(row[j], base_dir, (*loc, a.kind, i))
+            problems += p
+        values.append(tuple(row))
+    a = dataclasses.replace(a, values=tuple(values))
+    resolved[loc] = a
+    return a, problems
+
+
+def _canonical_axis(a: Axis) -> dict:
+    """The canonical JSON of a listed or choices axis of profiles (compact, CSV files resolved)."""
+
+    def js(v):
+        return v.jsonable() if isinstance(v, _ProfileConfig) else v
+
+    rows = [js(r[0]) if len(a.paths) == 1 else [js(x) for x in r] for r in a.values]
+    return {a.kind: rows}
+
+
+#: paths a run-to-failure series sets itself (from its growth law)
+GROWN_PATHS = ("defect.length_mm", "defect.depth_mm")
+
+
+def _run_to_failure(cfg: SweepConfig, blocks: list[Block]) -> tuple[RunToFailure | None, list[Problem]]:
+    """The validated run_to_failure section (None without one) and its problems."""
+    rc = cfg.run_to_failure
+    if rc is None:
+        return None, []
+    problems: list[Problem] = []
+    last = (rc.snapshots - 1) * rc.interval_s
+    life = rc.life_s if rc.life_s is not None else last
+    if life < last * (1 - 1e-12):
+        problems.append(
+            (
+                ("run_to_failure", "life_s"),
+                f"the end of life {life:g} s comes before the last snapshot at {last:g} s "
+                f"({rc.snapshots} snapshots every {rc.interval_s:g} s)",
+            )
+        )
+    g = rc.growth
+    h0 = g.initial_depth_mm if g.initial_depth_mm is not None else cfg.defect.depth_mm
+    hf = g.final_depth_mm if g.final_depth_mm is not None else h0
+    growth = None
+    try:
+        growth = SpallGrowth(g.initial_length_mm, g.final_length_mm, life, h0, hf, g.law, g.exponent)
+    except FrbdError as exc:
+        problems.append((("run_to_failure", "growth"), str(exc)))
+    common = set(cfg.axes)
+    for b in blocks:
+        for a in b.axes:
+            grown = [path for path in a.paths if path in GROWN_PATHS]
+            if not grown:
+                continue
+            if a.name in common and b.index > 0:
+                continue  # reported once, at the common axis
+            where = ("axes", a.name) if a.name in common else ("sweep", b.index, "axes", a.name)
+            problems.append((where, f"run_to_failure grows {grown[0]} itself: remove the axis"))
+    if cfg.defect.length_mm != _default(Spall, "length_mm"):  # (the canonical config has the default)
+        problems.append(
+            (
+                ("defect", "length_mm"),
+                "run_to_failure grows the spall from growth.initial_length_mm: leave it out",
+            )
+        )
+    location_swept = any("defect.location" in a.paths for b in blocks for a in b.axes)
+    if cfg.defect.location == "none" and not location_swept:
+        problems.append((("defect", "location"), "run_to_failure grows a spall: give defect.location"))
+    if problems or growth is None:
+        return None, problems
+    return RunToFailure(rc.snapshots, rc.interval_s, growth), []
 
 
 def _background_spec(

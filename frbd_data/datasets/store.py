@@ -319,7 +319,7 @@ class DatasetWriter:
         self.sims = sims
         self.overwrite = overwrite
         self.n_parts = math.ceil(len(sims) / spec.part_size)
-        self.n_signals = len(sims) * spec.n_segments
+        self.n_signals = len(sims) * spec.signals_per_simulation
         self.status = "new"
         self.done: set[int] = set()
         self.failed: list[dict] = []
@@ -503,7 +503,7 @@ class DatasetWriter:
         self.failed = sorted(
             (f for rec in records for f in rec.get("failed", [])), key=lambda f: f["sim_index"]
         )
-        expected = self.n_signals - len(self.failed) * self.spec.n_segments
+        expected = self.n_signals - len(self.failed) * self.spec.signals_per_simulation
         if expected == 0:
             first = self.failed[0]
             raise SimulationFailedError(

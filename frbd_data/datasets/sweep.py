@@ -51,7 +51,7 @@ import os
 import threading
 import time
 import uuid
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from functools import lru_cache
 from pathlib import Path
@@ -81,6 +81,11 @@ class SimulationSpec:
     overrides: tuple[tuple[str, Any], ...]
     seed: int
     case: Case
+    #: run-to-failure series: the run (0, 1, ... in sweep order), the snapshot in it and its
+    #: machine time (s from the start of the run); None otherwise
+    run: int | None = None
+    snapshot: int | None = None
+    time_s: float | None = None
 
 
 def signal_seed(seeds_sha256: str, index: int) -> int:
@@ -150,31 +155,70 @@ def expand(spec: SweepSpec) -> list[SimulationSpec]:
     """
     sims: list[SimulationSpec] = []
     n_balls = spec.bearing.n_balls
+    rtf = spec.run_to_failure
+    n_runs = 0
+
+    def checked(where: str, overrides) -> Case:
+        try:
+            case = spec.case(overrides)
+        except FrbdError as exc:
+            raise FrbdError(f"{where}: {exc}") from None
+        for d in case.defects:
+            if d.location == "ball" and d.ball_index >= n_balls:
+                raise FrbdError(f"{where}: ball_index {d.ball_index} must be < n_balls {n_balls}")
+        return case
+
     for block in spec.blocks:
         for ci, overrides in enumerate(_block_cases(spec, block)):
             where = (
                 f"{spec.source}: sweep.{block.index} ({block.name}) case {ci} ({_fmt_overrides(overrides)})"
             )
-            try:
-                case = spec.case(overrides)
-            except FrbdError as exc:
-                raise FrbdError(f"{where}: {exc}") from None
-            for d in case.defects:
-                if d.location == "ball" and d.ball_index >= n_balls:
-                    raise FrbdError(f"{where}: ball_index {d.ball_index} must be < n_balls {n_balls}")
-            for rep in range(block.replicates):
-                i = len(sims)
-                sims.append(
-                    SimulationSpec(
-                        index=i,
-                        block=block.name,
-                        case_index=ci,
-                        replicate=rep,
-                        overrides=overrides,
-                        seed=signal_seed(spec.seeds_sha256, i),
-                        case=case,
+            if rtf is None:
+                case = checked(where, overrides)
+                for rep in range(block.replicates):
+                    i = len(sims)
+                    sims.append(
+                        SimulationSpec(
+                            index=i,
+                            block=block.name,
+                            case_index=ci,
+                            replicate=rep,
+                            overrides=overrides,
+                            seed=signal_seed(spec.seeds_sha256, i),
+                            case=case,
+                        )
                     )
-                )
+                continue
+            # a run-to-failure series: each replicate is a run of snapshots while the spall grows
+            times = np.array(rtf.times_s)
+            lengths, depths = rtf.growth.length_mm(times), rtf.growth.depth_mm(times)
+            cases = []
+            for k, (length, depth) in enumerate(zip(lengths.tolist(), depths.tolist(), strict=True)):
+                snap = (*overrides, ("defect.length_mm", length), ("defect.depth_mm", depth))
+                case = checked(f"{where} snapshot {k}", snap)
+                if not case.defects:
+                    raise FrbdError(
+                        f"{where}: run_to_failure grows a spall; this case has none (location none)"
+                    )
+                cases.append((snap, case))
+            for rep in range(block.replicates):
+                for k, (snap, case) in enumerate(cases):
+                    i = len(sims)
+                    sims.append(
+                        SimulationSpec(
+                            index=i,
+                            block=block.name,
+                            case_index=ci,
+                            replicate=rep,
+                            overrides=snap,
+                            seed=signal_seed(spec.seeds_sha256, i),
+                            case=case,
+                            run=n_runs,
+                            snapshot=k,
+                            time_s=float(times[k]),
+                        )
+                    )
+                n_runs += 1
     return sims
 
 
@@ -197,6 +241,8 @@ _PATH_COLUMNS = {
     "sensor.noise_std_m_s2": "sim_noise_std_m_s2",
     "sensor.angle_deg": "sim_sensor_angle_deg",
     "sensor.resonances_hz.0": "sim_sensor_resonance_hz",
+    "operating.speed_profile": "sim_speed_profile",
+    "operating.load_profile": "sim_load_profile",
 }
 
 #: Descriptions of the columns frbd adds to the bearing-datasets ones (and notes on standard ones).
@@ -207,6 +253,12 @@ COLUMN_NOTES: dict[str, str] = {
     "sensor_location": "the simulated bearing",
     "load": "radial load on the bearing in N, added to the shaft weight (model: gravity)",
     "speed_profile": "increasing when the run-up (sim_ramp_s) lasts past the discarded settling time",
+    "sim_speed_profile": "the speed profile of the config (ramp, sinusoidal, table or csv:<file>), or none",
+    "sim_load_profile": "the load profile of the config (ramp, sinusoidal, table or csv:<file>), or none",
+    "run_id": "run of a run_to_failure series: one per case and replicate of the sweep",
+    "time_s": "machine time of the snapshot since the start of its run (plus the segment start), s",
+    "rul_s": "remaining useful life: run_to_failure end of life - time_s, s",
+    "sim_snapshot": "index of the snapshot in its run-to-failure run",
     "fault_size_mm": "circumferential length L of the spall (0 if healthy)",
     "bearing_id": "simulated defect: location and geometry (H depth, L length, r edge radius, a angle, b "
     "ball); the same id across speeds, loads, model variants and replicates, for grouped splits",
@@ -251,9 +303,42 @@ def _swept_columns(spec: SweepSpec) -> dict[str, str]:
     return dict(sorted(out.items()))
 
 
+#: Notes that replace COLUMN_NOTES' in a sweep with speed or load profiles (a sweep without them
+#: keeps its manifest).
+PROFILE_NOTES: dict[str, str] = {
+    "channel": "acc: radial acceleration of the housing at sim_sensor_angle_deg; tacho: "
+    "once-per-revolution TTL pulse (5 V for 5 % of a revolution); speed: the shaft speed trace, rpm",
+    "sensor_location": "the simulated bearing for acc, rig_shaft for tacho and speed",
+    "sensor_mounting": "pedestal: the acc sensor is on the simulated housing; shaft: tacho and speed",
+    "load": "radial load on the bearing in N, added to the shaft weight (model: gravity); with a load "
+    "profile its mean over the signal (segment)",
+    "speed_rpm": "the set speed; with a speed profile its mean over the signal (segment)",
+    "speed_profile": "with a speed profile its shape over the signal (segment), else increasing when "
+    "the run-up (sim_ramp_s) lasts past the discarded settling time",
+}
+
+
+def _profiles_used(spec: SweepSpec) -> dict[str, bool]:
+    """{'speed_profile': used anywhere in the sweep, 'load_profile': ...}."""
+    out = {}
+    for path in ("operating.speed_profile", "operating.load_profile"):
+        key = path.split(".")[1]
+        out[key] = spec._sections["operating"][key] is not None or any(
+            row[j] is not None
+            for b in spec.blocks
+            for a in b.axes
+            for j, p in enumerate(a.paths)
+            if p == path
+            for row in a.values
+        )
+    return out
+
+
 def column_notes(spec: SweepSpec) -> dict[str, str]:
     """Descriptions of the frbd columns of this sweep's metadata (for ``validate(meta, notes)``)."""
     notes = dict(COLUMN_NOTES)
+    if any(_profiles_used(spec).values()):
+        notes.update(PROFILE_NOTES)
     for path, col in _swept_columns(spec).items():
         notes[col] = f"swept parameter {path} of the simulation"
     return notes
@@ -291,6 +376,13 @@ def signal_rows(spec: SweepSpec, sim: SimulationSpec, result, n_simulations: int
     x = np.asarray(result.acceleration, dtype=np.float32)
     ramp = case.operating.ramp_s > case.model.settle_s
     swept = {col: _case_value(case, p) for p, col in _swept_columns(spec).items()}
+    used = _profiles_used(spec)
+    extra = _extra_columns(spec, sim, used)
+    channels = {CHANNEL: x}
+    if len(spec.channels) > 1:  # a speed profile in the sweep: the tachometer and the speed trace
+        channels["tacho"] = np.asarray(result.tachometer_v, dtype=np.float32)
+        channels["speed"] = np.asarray(result.speed_trace_rpm, dtype=np.float32)
+    sp, lp = case.operating.speed_profile, case.operating.load_profile
     rows, signals = [], []
     for k in range(n_seg):
         rec = f"sim{sim.index:0{width}d}" + (f"-seg{k:03d}" if spec.segment_s is not None else "")
@@ -352,9 +444,73 @@ def signal_rows(spec: SweepSpec, sim: SimulationSpec, result, n_simulations: int
             "sim_n_defects": base["sim_n_defects"],
             **swept,
         }
-        rows.append(row)
-        signals.append(x[k * seg_n : (k + 1) * seg_n])
+        t0, t1 = k * seg_n / float(result.fs_hz), (k + 1) * seg_n / float(result.fs_hz)
+        if sp is not None:
+            row["speed_rpm"] = sp.mean_rpm(t0, t1)
+            row["speed_profile"] = speed_shape(sp, t0, t1)
+        if lp is not None:
+            row["load"] = lp.mean_n(t0, t1)
+        if extra:
+            row.update(extra)
+            if "time_s" in extra:
+                row["time_s"] = extra["time_s"] + t0
+                row["rul_s"] = spec.run_to_failure.life_s - row["time_s"]
+        if len(channels) == 1:
+            rows.append(row)
+            signals.append(x[k * seg_n : (k + 1) * seg_n])
+            continue
+        for name, samples in channels.items():
+            r = {}
+            for key, v in row.items():  # sensor_mounting after sensor_location, as bearing-datasets orders
+                r[key] = v
+                if key == "sensor_location":
+                    r["sensor_mounting"] = "pedestal"
+            if name != CHANNEL:
+                r.update(
+                    signal_id=f"{rec}/{name}",
+                    channel=name,
+                    sensor_location="rig_shaft",
+                    sensor_mounting="shaft",
+                    sensor_at_fault=False,
+                    quantity="tachometer" if name == "tacho" else "speed",
+                    unit="V" if name == "tacho" else "rpm",
+                    axis="none",
+                )
+            rows.append(r)
+            signals.append(samples[k * seg_n : (k + 1) * seg_n])
     return rows, signals
+
+
+def _extra_columns(spec: SweepSpec, sim: SimulationSpec, used: Mapping[str, bool]) -> dict:
+    """The columns of the profiles and of a run-to-failure series (none without them)."""
+    out: dict[str, Any] = {}
+    given = dict(sim.overrides)
+    for key in ("speed_profile", "load_profile"):
+        if used[key]:
+            path = f"operating.{key}"
+            value = given[path] if path in given else spec._sections["operating"][key]
+            out[f"sim_{key}"] = "none" if value is None else str(value)
+    if spec.run_to_failure is not None:
+        out.update(run_id=f"run{sim.run:03d}", time_s=float(sim.time_s), rul_s=0.0, sim_snapshot=sim.snapshot)
+    return out
+
+
+def speed_shape(profile, t0_s: float, t1_s: float) -> str:
+    """The bearing-datasets ``speed_profile`` of a speed profile over [t0_s, t1_s]: constant,
+    increasing, decreasing, inc_dec, dec_inc or varying (from the signs of the changes between
+    the knots inside the window and its ends)."""
+    knots = [t for t in profile.time_s if t0_s < t < t1_s]
+    v = profile.speed_rpm_at(np.array([t0_s, *knots, t1_s]))
+    tol = 1e-9 * max(float(np.max(np.abs(v))), 1.0)
+    signs = [1 if d > 0 else -1 for d in np.diff(v) if abs(d) > tol]
+    runs = [x for i, x in enumerate(signs) if i == 0 or x != signs[i - 1]]
+    return {
+        (): "constant",
+        (1,): "increasing",
+        (-1,): "decreasing",
+        (1, -1): "inc_dec",
+        (-1, 1): "dec_inc",
+    }.get(tuple(runs), "varying")
 
 
 # ---- the task a worker runs -------------------------------------------------------------
@@ -479,7 +635,7 @@ def simulate_part(
             if fail_fast:
                 raise SimulationFailedError(f"{_where(sim)}: {_reason(exc)}") from None
             failed.append(_failure_record(sim, _reason(exc)))
-            _report(spec.n_segments)
+            _report(spec.signals_per_simulation)
             continue
         for k, (r, s) in enumerate(made):
             rows[k] += r
@@ -489,7 +645,7 @@ def simulate_part(
         write_part(o, part, rows[k], signals[k], sp.rows_per_row_group, sp.config_sha256, failed)
         for k, (sp, o) in enumerate(outs)
     ]
-    return {**infos[0], "n_failed_signals": len(failed) * spec.n_segments}
+    return {**infos[0], "n_failed_signals": len(failed) * spec.signals_per_simulation}
 
 
 # ---- executors --------------------------------------------------------------------------
@@ -779,7 +935,8 @@ def run_sweep(
     sims = expand(spec)
     n_parts = math.ceil(len(sims) / spec.part_size)
     sizes = {
-        p: len(sims[p * spec.part_size : (p + 1) * spec.part_size]) * spec.n_segments for p in range(n_parts)
+        p: len(sims[p * spec.part_size : (p + 1) * spec.part_size]) * spec.signals_per_simulation
+        for p in range(n_parts)
     }
     out = Path(out)
     twins = [(_twin_spec(spec, t), Path(o)) for t, o in twins]
