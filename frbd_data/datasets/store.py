@@ -696,8 +696,8 @@ class SimDataset:
 
     def signal(self, key, dtype=None) -> np.ndarray:
         """Samples of one signal (by ``signal_id`` or row position in ``metadata``): a read-only
-        float32 array in the dataset's unit (``manifest['frbd']['signal_unit']``), or a copy in
-        ``dtype``."""
+        float32 array in its row's ``unit`` (the ``acc`` channel's: ``manifest['frbd']['signal_unit']``;
+        ``tacho``: V, ``speed``: rpm), or a copy in ``dtype``."""
         file, group, row = self._where(key)
         path = self.path / "signals" / file
         offsets, values = _row_group(str(path), group, os.getpid(), path.stat().st_mtime_ns)
