@@ -14,7 +14,7 @@ fs_hz: 25600
 seed: 0
 operating:
   speed_rpm: 2100          # XJTU-SY's first condition, 35 Hz
-  load_n: 500
+  load_n: 500              # moderate: 3 % of the 6205's dynamic rating (SKF: C = 14.8 kN)
 defect:
   location: outer
   angle_deg: 0             # at the load-zone centre

@@ -50,6 +50,22 @@ The recording is converted to m/s^2, cut to ``part``, resampled to ``fs_hz`` and
 Its checksum, channel and part enter ``config_sha256``; its path does not, so a corpus does not
 change with where the file lies.
 
+Speed and load profiles (optional; ``operating.speed_profile``/``load_profile``, or axes of those
+names) are each one of ``{ramp: {start_rpm, end_rpm, duration_s[, start_s]}}`` (``start_n``,
+``end_n`` for a load), ``{sinusoidal: {mean_rpm, amplitude_fraction, frequency_hz[, duration_s]}}``
+(``mean_n``), ``{table: {time_s: [...], speed_rpm: [...]}}`` (``load_n``) or ``{csv: FILE}``
+(columns ``time_s,speed_rpm`` / ``time_s,load_n``, relative to this file; its sha256, not its
+path, enters ``config_sha256``). A run-to-failure series (optional) makes every case a run of
+snapshots while the spall grows (:mod:`frbd_data.physics.growth`)::
+
+    run_to_failure:
+      snapshots: 100             # signals of duration_s per run
+      interval_s: 600            # machine time between snapshots, s
+      life_s: null               # end of life, s (null: the last snapshot's time)
+      growth: {law: exponential, initial_length_mm: 0.18, final_length_mm: 2.0, final_depth_mm: 0.3}
+
+Both stay out of ``config_sha256`` when absent, so older configs keep their hashes.
+
 An axis is named by a dotted path into the sections (``operating.speed_rpm``,
 ``model.lubricant.grease_film_factor``, ``sensor.resonances_hz.0``) or by a field name that is
 unique across them (``speed_rpm``, ``grease_film_factor``; ``angle_deg`` is the defect's, the

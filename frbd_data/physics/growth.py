@@ -5,7 +5,7 @@ t = ``life_s`` (the length taken as failure), by one of two laws:
 
 * ``exponential``: dL/dt = L / tau, so L(t) = L0 exp(t / tau) = L0 (Lf / L0)^(t / T), with
   tau = T / ln(Lf / L0). Exponential growth of the defect and of the vibration it causes is the
-  degradation model of Gebraeel et al. (IIE Transactions 37, 2005, 543-557) and of most RUL
+  degradation model of Gebraeel et al. (IIE Transactions 37, 2005, 543-557), widely used in RUL
   studies on the XJTU-SY and FEMTO (PRONOSTIA) run-to-failure data.
 * ``power``: dL/dt = C L^n (n != 1), the Paris-type defect propagation law of Li et al.
   (Mechanical Systems and Signal Processing 13, 1999, 103-113), integrated exactly:
