@@ -204,12 +204,17 @@ def test_profile_sweep_has_tacho_and_speed_channels_that_bearing_datasets_opens(
     # hand calculation: 600 rpm + 1200 rpm / 0.1 s
     np.testing.assert_allclose(ds.signal("sim00001/speed"), 600 + 12000 * t, rtol=1e-6)
     np.testing.assert_allclose(ds.signal("sim00000/speed"), 1797.0, rtol=1e-7)
-    # the tachometer: a rising edge per revolution; 1797 rpm for 0.1 s is 2.995 revolutions
-    for sid, revs in (("sim00000/tacho", 2.995), ("sim00001/tacho", 2.0)):
+    # the tachometer: a rising edge per revolution. Between the first and the last sample the
+    # shaft turns 1797 / 60 x 1199 / 12000 = 2.992 revolutions at 1797 rpm, and 1.9998 on the ramp
+    # (600 rpm x 0.09992 s + 12000 rpm/s x 0.09992^2 / 2, / 60), so 2-3 and 1-2 rising edges
+    for sid, revs in (("sim00000/tacho", 2.992), ("sim00001/tacho", 1.9998)):
         x = ds.signal(sid)
         assert set(np.unique(x)) <= {0.0, 5.0}
-        edges = int(np.sum((x[1:] > 2.5) & (x[:-1] <= 2.5)))
-        assert math.floor(revs) - 1 <= edges <= math.ceil(revs), (sid, edges)
+        edges = np.flatnonzero((x[1:] > 2.5) & (x[:-1] <= 2.5))
+        assert math.ceil(revs) - 1 <= len(edges) <= math.ceil(revs), (sid, edges)
+    # at 1797 rpm the edges are 60 / 1797 s = 400.67 samples apart
+    edges = np.flatnonzero(np.diff((ds.signal("sim00000/tacho") > 2.5).astype(int)) == 1)
+    assert np.all(np.abs(np.diff(edges) - 12000 * 60 / 1797) <= 1.0), edges
 
 
 def test_sweep_without_profiles_has_no_new_channels_or_columns(tmp_path):

@@ -337,8 +337,11 @@ def _profiles_used(spec: SweepSpec) -> dict[str, bool]:
 def column_notes(spec: SweepSpec) -> dict[str, str]:
     """Descriptions of the frbd columns of this sweep's metadata (for ``validate(meta, notes)``)."""
     notes = dict(COLUMN_NOTES)
-    if any(_profiles_used(spec).values()):
-        notes.update(PROFILE_NOTES)
+    used = _profiles_used(spec)
+    if used["speed_profile"]:
+        notes.update({k: v for k, v in PROFILE_NOTES.items() if k != "load"})
+    if used["load_profile"]:
+        notes["load"] = PROFILE_NOTES["load"]
     for path, col in _swept_columns(spec).items():
         notes[col] = f"swept parameter {path} of the simulation"
     return notes
