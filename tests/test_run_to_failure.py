@@ -161,6 +161,16 @@ def test_bad_profiles_are_one_line_errors(operating, expected):
     assert expected in msg and msg.startswith("x.yaml: "), msg
 
 
+def test_a_swept_speed_with_a_speed_profile_is_refused():
+    data = cfg(sweep={"axes": {"speed_rpm": [1000, 1500], "speed_profile": [None, RAMP]}})
+    with pytest.raises(FrbdError, match="speed_rpm is swept but the speed_profile sets it"):
+        expand(parse(data)[1])
+    data = cfg(operating={"load_profile": {"table": {"time_s": [0], "load_n": [80]}}})
+    data["sweep"] = {"axes": {"load_n": [10, 20]}}
+    with pytest.raises(FrbdError, match="load_n is swept but the load_profile sets it"):
+        expand(parse(data)[1])
+
+
 def test_profiles_with_v2_physics_are_refused_before_simulating():
     msg = error(cfg(operating={"speed_profile": RAMP}, model={"multirate": True}))
     assert "profiles run with the v1 physics" in msg

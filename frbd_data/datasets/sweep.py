@@ -166,6 +166,13 @@ def expand(spec: SweepSpec) -> list[SimulationSpec]:
         for d in case.defects:
             if d.location == "ball" and d.ball_index >= n_balls:
                 raise FrbdError(f"{where}: ball_index {d.ball_index} must be < n_balls {n_balls}")
+        swept = {path for path, _ in overrides}
+        for value, profile in (("speed_rpm", "speed_profile"), ("load_n", "load_profile")):
+            if f"operating.{value}" in swept and getattr(case.operating, profile) is not None:
+                raise FrbdError(
+                    f"{where}: {value} is swept but the {profile} sets it (a swept {value} would have "
+                    f"no effect): sweep one of them"
+                )
         return case
 
     for block in spec.blocks:
