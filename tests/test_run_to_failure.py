@@ -208,6 +208,7 @@ def test_profile_sweep_has_tacho_and_speed_channels_that_bearing_datasets_opens(
     assert list(m.speed_profile) == ["constant"] * 3 + ["increasing"] * 3
     assert m.loc["sim00001/acc"].speed_rpm == pytest.approx(1200.0)  # (600 + 1800) / 2
     assert m.loc["sim00000/acc"].sim_speed_profile == "none"
+    assert m.loc["sim00001/speed"].sim_speed_profile == "ramp(600-1800 rpm in 0.1 s from 0 s)"
     ds = fd.open_dataset(tmp_path / "prof")
     n = 1200
     t = np.arange(n) / 12000.0

@@ -239,8 +239,15 @@ class _ProfileConfig(_Strict):
         v = getattr(self, form)
         if form == "table":
             return f"table:{len(v.time_s)}_knots"
-        items = ",".join(f"{k}={x:g}" for k, x in v.model_dump(exclude_none=True).items())
-        return f"{form}({items})"
+        d = v.model_dump()
+        unit = "rpm" if "mean_rpm" in d or "start_rpm" in d else "N"
+        if form == "ramp":
+            a, b = (d["start_rpm"], d["end_rpm"]) if unit == "rpm" else (d["start_n"], d["end_n"])
+            return f"ramp({a:g}-{b:g} {unit} in {d['duration_s']:g} s from {d['start_s']:g} s)"
+        mean = d["mean_rpm"] if unit == "rpm" else d["mean_n"]
+        return (
+            f"sinusoidal({mean:g} {unit} +-{100 * d['amplitude_fraction']:g} % at {d['frequency_hz']:g} Hz)"
+        )
 
 
 def _sine_knots(mean: float, frac: float, f_hz: float, duration_s: float) -> tuple[list, list]:
