@@ -32,7 +32,7 @@ import numpy as np
 import pandas as pd
 
 from classify.features.windowing import windows_of
-from classify.models.rules import CLASSES, Diagnosis, EnvelopeRuleClassifier, RecordingAnalysis
+from classify.models.rules import CLASSES, Diagnosis, EnvelopeRuleClassifier, RecordingAnalysis, aggregate
 from frbd_data.errors import FrbdError, UnknownNameError
 from frbd_data.recordings.loaders import BATCH_ERRORS, LoadFailure, RecordingFailedError, failure_reason
 from frbd_data.recordings.recording import Recording, Windows
@@ -207,8 +207,13 @@ def diagnose_recording(
     *,
     window_s: float = WINDOW_S,
     classifier: EnvelopeRuleClassifier | None = None,
+    order_tracking: str = "auto",
 ) -> RecordingDiagnosis:
     """Diagnose one recording with the rule-based classifier at its own rate, speed and bearing.
+
+    A recording with a tachometer or a speed trace is order-tracked
+    (:meth:`EnvelopeRuleClassifier.analyse_order_tracked`, at its mean speed); one without keeps
+    the constant-speed analysis of its windows, bit for bit.
 
     Parameters
     ----------
@@ -218,6 +223,9 @@ def diagnose_recording(
     classifier : EnvelopeRuleClassifier, optional
         Its settings are used (``fs_hz``, ``speed_rpm`` and ``bearing`` are replaced by the
         recording's); default settings otherwise.
+    order_tracking : str
+        :data:`classify.features.order_tracking.MODES`: 'auto' (tachometer, else speed trace, else
+        constant speed), 'off', 'tacho', 'trace', 'estimate' (also from the signal itself).
 
     Returns
     -------
@@ -225,8 +233,21 @@ def diagnose_recording(
     """
     from sklearn.base import clone
 
+    from classify.features.order_tracking import shaft_angle
+
     if not isinstance(recording, Recording):
         raise TypeError(f"recording must be a Recording, got {type(recording).__name__}")
+    angle = shaft_angle(recording, order_tracking)
+    if angle is not None:
+        base = EnvelopeRuleClassifier() if classifier is None else clone(classifier)
+        X0 = windows_of(recording, window_s)[:1]  # the length check and its message; fit validates
+        n = X0.shape[1]
+        clf = base.set_params(
+            fs_hz=recording.fs_hz, speed_rpm=angle.mean_speed_rpm, bearing=recording.bearing
+        )
+        clf.fit(X0)
+        analysis = clf.analyse_order_tracked(recording.signal, angle, n)
+        return RecordingDiagnosis(recording, aggregate(analysis, clf.aggregate), analysis, float(window_s))
     X = windows_of(recording, window_s)
     base = EnvelopeRuleClassifier() if classifier is None else clone(classifier)
     clf = base.set_params(fs_hz=recording.fs_hz, speed_rpm=recording.speed_rpm, bearing=recording.bearing)

@@ -63,6 +63,7 @@ from dataclasses import dataclass, field
 from numbers import Integral, Real
 
 import numpy as np
+import scipy.fft as sfft
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
@@ -74,6 +75,7 @@ from classify.features.envelope import (
     FamilyEvidence,
     band_ses,
     band_tree,
+    check_batch,
     default_max_lag_hz,
     drs_gain,
     drs_random_spectra,
@@ -154,6 +156,8 @@ class RecordingAnalysis:
     min_harmonics: int
     sk_threshold: float
     params: dict = field(default_factory=dict)
+    #: order tracking: :meth:`classify.features.order_tracking.ShaftAngle.to_dict` (None: constant speed)
+    speed: dict | None = None
 
     @property
     def n_windows(self) -> int:
@@ -185,8 +189,11 @@ class Diagnosis:
     families: dict[str, dict]
     fault_frequencies_hz: dict[str, float]
     reason: str
+    #: order tracking (source, mean/min/max speed); None for the constant-speed analysis
+    speed: dict | None = None
 
     def to_dict(self) -> dict:
+        extra = {} if self.speed is None else {"speed": dict(self.speed)}
         return {
             "prediction": self.prediction,
             "rule": self.rule,
@@ -202,10 +209,23 @@ class Diagnosis:
             "families": self.families,
             "fault_frequencies_hz": self.fault_frequencies_hz,
             "window_labels": list(self.window_labels),
+            **extra,
         }
 
     def evidence_summary(self) -> str:
-        """One short line: family, band and the significant harmonics (or the SK)."""
+        """One short line: family, band and the significant harmonics (or the SK); with order
+        tracking, the speed source and range."""
+        line = self._evidence_line()
+        if self.speed is None:
+            return line
+        s = self.speed
+        return (
+            f"{line} [order-tracked from the {s['source'].replace('_', ' ')}, "
+            f"{s['min_speed_rpm']:.0f}-{s['max_speed_rpm']:.0f} rpm, orders at the mean "
+            f"{s['mean_speed_rpm']:.0f} rpm]"
+        )
+
+    def _evidence_line(self) -> str:
         if self.family is not None:
             hs = ", ".join(
                 f"{h['order']}x {h['frequency_hz']:.1f} Hz {h['db']:+.0f} dB"
@@ -413,28 +433,11 @@ class EnvelopeRuleClassifier(ClassifierMixin, BaseEstimator):
         a = self._check_X(X)
         n = a.shape[1]
         fs = float(self.fs_hz)
-        df = fs / n
         freqs = self.freqs_
-        k = int(self.n_harmonics)
         if np.any(np.ptp(a, axis=1) == 0):
             bad = int(np.argmax(np.ptp(a, axis=1) == 0))
             raise FrbdError(f"window {bad} is constant: there is no vibration to diagnose")
-        max_lag = default_max_lag_hz(freqs, k, self.slip)
-        n_lags = int(math.ceil((max_lag + freqs.fr_hz) / df)) + 4
-        if freqs.ftf_hz < 4 * df:
-            raise FrbdError(
-                f"windows of {n} samples at {fs:g} Hz ({n / fs:.3g} s, resolution {df:.3g} Hz) cannot "
-                f"resolve the cage frequency FTF {freqs.ftf_hz:.3g} Hz of {self.bearing_.name} at "
-                f"{self.speed_rpm:g} rpm: windows must last at least {4.0 / freqs.ftf_hz:.3g} s"
-            )
-        if max_lag + freqs.fr_hz >= 0.45 * fs:
-            raise FrbdError(
-                f"a sampling rate of {fs:g} Hz is too low for {k} harmonics of BPFI "
-                f"({freqs.bpfi_hz:.4g} Hz) of {self.bearing_.name} at {self.speed_rpm:g} rpm: at least "
-                f"{(max_lag + freqs.fr_hz) / 0.45:.4g} Hz is needed"
-            )
-        min_bw = max_lag if self.min_bandwidth_hz is None else float(self.min_bandwidth_hz)
-        f_top = fs / 2.0 if self.f_max_hz is None else min(float(self.f_max_hz), fs / 2.0)
+        n_lags, min_bw, f_top = self._lags_and_bands(n, freqs, self.speed_rpm)
         Xf = window_spectra(a)
         if self.drs:
             Xf = drs_random_spectra(Xf, n, fs, *drs_gain(a, fs))
@@ -443,10 +446,56 @@ class EnvelopeRuleClassifier(ClassifierMixin, BaseEstimator):
         bands = band_tree(n, fs, f_max_hz=f_top, min_bandwidth_hz=min_bw)
         if not bands:
             raise FrbdError(f"no band of at least {min_bw:.0f} Hz fits below {f_top:.0f} Hz")
+
+        def ses_power(band: Band) -> np.ndarray:
+            return np.abs(band_ses(Xf, n, band.k_lo, band.k_hi, n_lags)) ** 2
+
+        sk_bands = band_tree(n, fs, f_max_hz=fs * USABLE_BANDWIDTH_FRACTION, min_bandwidth_hz=min_bw)
+        sk = spectral_kurtosis(Xf, sk_bands) if sk_bands else np.zeros((a.shape[0], 1))
+        analysis = self._evidence(ses_power, bands, a.shape[0], n, sk_bands, sk, averaged)
+        self.analysis_ = analysis
+        return analysis
+
+    def _lags_and_bands(
+        self, n: int, freqs: FaultFrequencies, speed_rpm: float, fast=None, fast_rpm: float | None = None
+    ):
+        """SES bins needed, narrowest band and top of the band tree, with the checks of ``analyse``.
+
+        ``fast``: the fault frequencies at the highest speed of an order-tracked recording (the
+        band must hold the envelope's modulation at that speed); default ``freqs``.
+        """
+        fs = float(self.fs_hz)
+        df = fs / n
+        k = int(self.n_harmonics)
+        fast = freqs if fast is None else fast
+        max_lag = default_max_lag_hz(freqs, k, self.slip)
+        n_lags = int(math.ceil((max_lag + freqs.fr_hz) / df)) + 4
+        if freqs.ftf_hz < 4 * df:
+            raise FrbdError(
+                f"windows of {n} samples at {fs:g} Hz ({n / fs:.3g} s, resolution {df:.3g} Hz) cannot "
+                f"resolve the cage frequency FTF {freqs.ftf_hz:.3g} Hz of {self.bearing_.name} at "
+                f"{speed_rpm:g} rpm: windows must last at least {4.0 / freqs.ftf_hz:.3g} s"
+            )
+        fast_lag = default_max_lag_hz(fast, k, self.slip)
+        if fast_lag + fast.fr_hz >= 0.45 * fs:
+            raise FrbdError(
+                f"a sampling rate of {fs:g} Hz is too low for {k} harmonics of BPFI "
+                f"({fast.bpfi_hz:.4g} Hz) of {self.bearing_.name} at {fast_rpm or speed_rpm:g} rpm: at least "
+                f"{(fast_lag + fast.fr_hz) / 0.45:.4g} Hz is needed"
+            )
+        min_bw = fast_lag if self.min_bandwidth_hz is None else float(self.min_bandwidth_hz)
+        f_top = fs / 2.0 if self.f_max_hz is None else min(float(self.f_max_hz), fs / 2.0)
+        return n_lags, min_bw, f_top
+
+    def _evidence(self, ses_power, bands, nw: int, n: int, sk_bands, sk, averaged: bool, speed=None):
+        """Family evidence of every band (``ses_power(band)``: (nw, n_lags) SES power), window labels."""
+        fs = float(self.fs_hz)
+        df = fs / n
+        freqs = self.freqs_
+        k = int(self.n_harmonics)
         fams = (*DECISION_FAMILIES, *REPORTED_FAMILIES)
         evidence = []
         avg_evidence = []
-        nw = a.shape[0]
         # recording level: the window-averaged SES of each band, threshold for the mean of W spectra
         w_db = averaged_threshold_db(self.threshold_db, nw)
         nsig = {f: np.zeros((nw, len(bands)), dtype=int) for f in fams}
@@ -460,7 +509,7 @@ class EnvelopeRuleClassifier(ClassifierMixin, BaseEstimator):
         for j0 in range(0, len(bands), step):
             stacked, band_groups = [], []
             for j, band in enumerate(bands[j0 : j0 + step]):
-                P = np.abs(band_ses(Xf, n, band.k_lo, band.k_hi, n_lags)) ** 2
+                P = ses_power(band)
                 stacked += [P, P.mean(axis=0)[None, :]] if averaged else [P]
                 r0 = j * rows_per_band
                 band_groups.append((slice(r0, r0 + nw), self.threshold_db))
@@ -483,13 +532,11 @@ class EnvelopeRuleClassifier(ClassifierMixin, BaseEstimator):
             rank = nsig[f] * 1e6 + score[f]
             jb = np.argmax(rank, axis=1)
             best_band[f] = jb
-            best_n[f] = nsig[f][np.arange(a.shape[0]), jb]
-            best_s[f] = score[f][np.arange(a.shape[0]), jb]
-        sk_bands = band_tree(n, fs, f_max_hz=fs * USABLE_BANDWIDTH_FRACTION, min_bandwidth_hz=min_bw)
-        sk = spectral_kurtosis(Xf, sk_bands) if sk_bands else np.zeros((a.shape[0], 1))
-        labels = np.empty(a.shape[0], dtype=object)
-        rules = np.empty(a.shape[0], dtype=object)
-        for w in range(a.shape[0]):
+            best_n[f] = nsig[f][np.arange(nw), jb]
+            best_s[f] = score[f][np.arange(nw), jb]
+        labels = np.empty(nw, dtype=object)
+        rules = np.empty(nw, dtype=object)
+        for w in range(nw):
             found = [
                 (best_n[f][w], best_s[f][w], f)
                 for f in DECISION_FAMILIES
@@ -520,7 +567,80 @@ class EnvelopeRuleClassifier(ClassifierMixin, BaseEstimator):
             min_harmonics=int(self.min_harmonics),
             sk_threshold=float(self.sk_threshold),
             params=self.get_params(deep=False),
+            speed=speed,
         )
+        return analysis
+
+    def analyse_order_tracked(self, signal, angle, window_samples: int) -> RecordingAnalysis:
+        """The evidence of a whole recording at varying speed, in orders; sets ``analysis_``.
+
+        The classifier must be fitted with ``speed_rpm`` the mean speed of ``angle``
+        (:meth:`classify.features.order_tracking.ShaftAngle.mean_speed_rpm`). The recording's
+        spectrum (pre-whitened, or DRS-filtered, as set) is cut into the bands of the tree of a
+        ``window_samples`` window -- narrowest band: the envelope bandwidth the evidence needs at
+        the *highest* speed -- and each band's squared envelope is resampled to uniform shaft angle
+        and cut into windows of equal revolutions
+        (:func:`classify.features.order_tracking.order_envelope_spectra`); the family evidence,
+        window labels and aggregation are those of :meth:`analyse`, at the mean speed. The
+        spectral kurtosis is that of the time-domain windows (the resonance does not move).
+
+        Parameters
+        ----------
+        signal : array-like of shape (n_samples,)
+            The whole recording.
+        angle : ShaftAngle
+            Its shaft angle.
+        window_samples : int
+            Window length in samples (at the mean speed: ``window_samples / fs * mean speed``
+            revolutions per window).
+        """
+        from classify.features.order_tracking import order_envelope_spectra
+
+        check_is_fitted(self)
+        x = check_batch(signal, "signal")[0]
+        n_full, n = x.size, int(window_samples)
+        fs = float(self.fs_hz)
+        if angle.n_samples != n_full:
+            raise FrbdError(f"the shaft angle has {angle.n_samples} samples, the signal {n_full}")
+        if not math.isclose(angle.mean_speed_rpm, float(self.speed_rpm), rel_tol=1e-9):
+            raise FrbdError(
+                f"fit the rules at the mean speed {angle.mean_speed_rpm:g} rpm of the shaft angle, "
+                f"not {self.speed_rpm:g} rpm"
+            )
+        nw = n_full // n
+        if nw < 1 or n < 16:
+            raise FrbdError(f"{n_full} samples are shorter than one window of {n} samples")
+        if np.ptp(x) == 0:
+            raise FrbdError("the signal is constant: there is no vibration to diagnose")
+        freqs = self.freqs_
+        v_max = angle.speed_range_rpm()[1]
+        fast = self.bearing_.frequencies(max(v_max, float(self.speed_rpm)))
+        n_lags, min_bw, f_top = self._lags_and_bands(n, freqs, self.speed_rpm, fast, v_max)
+        a = x[: nw * n].reshape(nw, n)  # time-domain windows (spectral kurtosis, DRS gain)
+        Xfull = sfft.rfft(x)
+        Xfull[0] = 0.0
+        Xf = window_spectra(a)
+        if self.drs:
+            g = drs_gain(a, fs)
+            Xfull = drs_random_spectra(Xfull[None, :], n_full, fs, *g)[0]
+            Xf = drs_random_spectra(Xf, n, fs, *g)
+        if self.prewhiten:
+            Xfull = prewhiten_spectra(Xfull[None, :])[0]
+            Xf = prewhiten_spectra(Xf)
+        bands = band_tree(n, fs, f_max_hz=f_top, min_bandwidth_hz=min_bw)
+        if not bands:
+            raise FrbdError(f"no band of at least {min_bw:.0f} Hz fits below {f_top:.0f} Hz")
+        max_order = n_lags * (fs / n) / freqs.fr_hz
+
+        def ses_power(band: Band) -> np.ndarray:
+            E = order_envelope_spectra(
+                Xfull, n_full, fs, angle, (band.f_lo_hz, band.f_hi_hz), n, n_lags, max_order
+            )
+            return E.real * E.real + E.imag * E.imag
+
+        sk_bands = band_tree(n, fs, f_max_hz=fs * USABLE_BANDWIDTH_FRACTION, min_bandwidth_hz=min_bw)
+        sk = spectral_kurtosis(Xf, sk_bands) if sk_bands else np.zeros((nw, 1))
+        analysis = self._evidence(ses_power, bands, nw, n, sk_bands, sk, True, speed=angle.to_dict())
         self.analysis_ = analysis
         return analysis
 
@@ -732,4 +852,5 @@ def aggregate(analysis: RecordingAnalysis, method: str = "evidence") -> Diagnosi
             "two_bsf": fr.two_bsf_hz,
         },
         reason=reason,
+        speed=analysis.speed,
     )

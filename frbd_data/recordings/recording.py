@@ -120,6 +120,28 @@ def check_signal(signal, what: str = "signal") -> np.ndarray:
     return x
 
 
+def _check_channel(values, what: str, n: int, *, constant_ok: bool = False) -> np.ndarray:
+    """A speed channel as a read-only 1-D float64 array of ``n`` samples, or a one-line FrbdError."""
+    try:
+        v = np.array(values, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise FrbdError(f"{what}: samples must be numbers, got {type(values).__name__}") from None
+    if v.ndim == 2 and 1 in v.shape:
+        v = v.ravel()
+    if v.ndim != 1 or v.size != n:
+        raise FrbdError(f"{what}: must have the signal's shape ({n},), got shape {v.shape}")
+    bad = ~np.isfinite(v)
+    if bad.any():
+        raise FrbdError(
+            f"{what}: {int(bad.sum())} of {v.size} samples are NaN or infinite "
+            f"(first at sample {int(np.argmax(bad))})"
+        )
+    if not constant_ok and float(np.ptp(v)) == 0.0:
+        raise FrbdError(f"{what}: is constant ({v[0]:.6g}): no pulses")
+    v.flags.writeable = False
+    return v
+
+
 def _fault_at_sensor(sensor_location: str, fault_location: str) -> bool:
     """bearing-datasets' ``sensor_at_fault``: the sensor location is, contains or is in a fault location."""
 
@@ -183,6 +205,16 @@ class Recording:
         The dataset's own label, e.g. 'IR007_1'.
     extra : dict
         Anything else (e.g. ``speed_source``, ``cwru_variable``, ``resampled_from_hz``).
+    tachometer : ndarray of shape (n_samples,), optional
+        A once-per-revolution pulse train sampled with the signal (any unit, e.g. 5 V TTL): each
+        rising edge marks one shaft revolution. Stored read-only; must be finite, not constant.
+    speed_trace_rpm : ndarray of shape (n_samples,), optional
+        Instantaneous shaft speed in rpm at each sample (finite, >= 0, not all 0).
+
+    With a tachometer or a speed trace, ``speed_rpm`` is the mean speed (what a constant-speed
+    analysis assumes). Order tracking (:mod:`classify.features.order_tracking`) works on the whole
+    recording, before it is cut into windows: :func:`segment` keeps only the samples, and
+    :meth:`crop` / :meth:`resample` carry both arrays along.
     """
 
     signal: np.ndarray
@@ -203,6 +235,8 @@ class Recording:
     source_file: str = ""
     label: str = ""
     extra: dict = field(default_factory=dict)
+    tachometer: np.ndarray | None = None
+    speed_trace_rpm: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         what = self.recording_id or self.source_file or "recording"
@@ -245,6 +279,32 @@ class Recording:
         if not self.sensor_location:
             set_(self, "sensor_location", "unknown")
         set_(self, "extra", dict(self.extra))
+        n = self.signal.size
+        if self.tachometer is not None:
+            set_(self, "tachometer", _check_channel(self.tachometer, f"{what}: tachometer", n))
+        if self.speed_trace_rpm is not None:
+            v = _check_channel(self.speed_trace_rpm, f"{what}: speed_trace_rpm", n, constant_ok=True)
+            if (v < 0).any() or not (v > 0).any():
+                raise FrbdError(
+                    f"{what}: speed_trace_rpm must be >= 0 rpm and not all 0, got values from "
+                    f"{v.min():.6g} to {v.max():.6g} rpm"
+                )
+            set_(self, "speed_trace_rpm", v)
+
+    @property
+    def has_speed_information(self) -> bool:
+        """True when the recording carries a tachometer or a speed trace."""
+        return self.tachometer is not None or self.speed_trace_rpm is not None
+
+    def crop(self, start: int, stop: int) -> Recording:
+        """Samples ``[start, stop)`` (with the tachometer and speed trace cut alike)."""
+        sl = slice(int(start), int(stop))
+        return replace(
+            self,
+            signal=self.signal[sl],
+            tachometer=None if self.tachometer is None else self.tachometer[sl],
+            speed_trace_rpm=None if self.speed_trace_rpm is None else self.speed_trace_rpm[sl],
+        )
 
     # ---- basic properties ----------------------------------------------------------------
     @property
@@ -260,12 +320,15 @@ class Recording:
         """This recording's description without its samples (``signal`` is an empty array).
 
         What a table of results needs, so that a batch need not keep every signal in memory; it
-        is not a recording to analyse (``n_samples`` is 0).
+        is not a recording to analyse (``n_samples`` is 0; the tachometer and speed trace are
+        dropped too).
         """
         import copy
 
         out = copy.copy(self)  # no __post_init__: every field was checked already
         object.__setattr__(out, "signal", _NO_SAMPLES)
+        object.__setattr__(out, "tachometer", None)
+        object.__setattr__(out, "speed_trace_rpm", None)
         return out
 
     @property
@@ -318,7 +381,22 @@ class Recording:
         y = resample_poly(self.signal, up, down)
         extra = dict(self.extra)
         extra.setdefault("resampled_from_hz", self.fs_hz)
-        return replace(self, signal=y, fs_hz=new, extra=extra)
+        # the speed channels are interpolated linearly (a tachometer edge keeps its time to a
+        # fraction of a sample; a polyphase filter would make the pulses ring)
+        t_old = np.arange(self.n_samples) / self.fs_hz
+        t_new = np.arange(y.size) / new
+
+        def interp(v):
+            return None if v is None else np.interp(t_new, t_old, v)
+
+        return replace(
+            self,
+            signal=y,
+            fs_hz=new,
+            extra=extra,
+            tachometer=interp(self.tachometer),
+            speed_trace_rpm=interp(self.speed_trace_rpm),
+        )
 
     def in_unit(self, unit: str) -> Recording:
         """The same recording in another acceleration unit ('g' or 'm/s^2'; 1 g = 9.80665 m/s^2).
