@@ -29,6 +29,7 @@ def _print_diagnosis(rd, wall_s: float, header: bool = True) -> None:
         if "scoring_group" in rec.extra:
             _print_truth(rec, d.prediction)
     click.echo(f"diagnosis: {d.prediction}   [{d.rule}]")
+    _print_speed(rd)
     click.echo(f"reason: {d.reason}")
     ff = d.fault_frequencies_hz
     click.echo(
@@ -79,6 +80,19 @@ def _print_diagnosis(rd, wall_s: float, header: bool = True) -> None:
         )
     )
     click.echo(f"time: {wall_s:.2f} s")
+
+
+def _print_speed(rd) -> None:
+    sp = rd.speed
+    if sp["order_tracked"]:
+        click.echo(
+            f"speed: order-tracked from the {sp['source'].replace('_', ' ')}, "
+            f"{sp['min_speed_rpm']:.0f}-{sp['max_speed_rpm']:.0f} rpm; frequencies are orders x the mean "
+            f"shaft speed {sp['mean_speed_rpm']:.1f} rpm"
+        )
+    else:
+        note = f" ({sp['note']})" if sp.get("note") else ""
+        click.echo(f"speed: constant {sp['mean_speed_rpm']:g} rpm{note}")
 
 
 def _print_machine(md, rd, wall_s: float) -> None:
@@ -188,6 +202,17 @@ def _print_truth(rec, prediction: str) -> None:
 @click.option("--fs", "fs_hz", type=float, default=None, help="Sampling rate in Hz of a generic file.")
 @click.option("--window-s", type=float, default=1.0, show_default=True, help="Analysis window in s.")
 @method_option
+@click.option(
+    "--order-tracking",
+    type=click.Choice(["auto", "off", "tacho", "trace", "estimate"], case_sensitive=False),
+    default="auto",
+    show_default=True,
+    help="Varying speed: auto resamples the squared envelope to the shaft angle from the file's "
+    "tachometer (column tachometer/tacho/tach) or speed trace (column speed_rpm/speed_trace_rpm) when "
+    "it has one, else keeps the constant --rpm; off: constant speed; tacho/trace: that channel (an "
+    "error without it); estimate: also estimates the speed from the signal's shaft-order line when "
+    "there is no channel (constant speed when the estimate is not reliable). See docs/order-tracking.md.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.option(
     "--plot",
@@ -208,6 +233,7 @@ def diagnose(
     fs_hz,
     window_s,
     method,
+    order_tracking,
     as_json,
     plot,
     overwrite,
@@ -249,7 +275,9 @@ def diagnose(
                 file, dataset, channel, bearing, speed_rpm, fs_hz, signal=signal_id, where=where, root=root
             )
         )
-        rd = diagnose_recording(rec, window_s=window_s, classifier=_rules(methods))
+        rd = diagnose_recording(
+            rec, window_s=window_s, classifier=_rules(methods), order_tracking=order_tracking
+        )
         if plot is not None:
             from classify.plotting import plot_ses
 
@@ -268,7 +296,7 @@ def diagnose(
         return
     from classify.models.machine import MachineDiagnoser
 
-    md = MachineDiagnoser(window_s=window_s, methods=methods).diagnose(m)
+    md = MachineDiagnoser(window_s=window_s, methods=methods, order_tracking=order_tracking).diagnose(m)
     # the details shown (and plotted) are those of the deciding sensor with its bearing's orders
     sensor, bch = (md.faulty_bearing, md.faulty_bearing)
     if md.faulty_bearing is not None:
@@ -281,7 +309,9 @@ def diagnose(
     rec = replace(m.sensor(sensor), bearing=m.sensor(bch).bearing)
     ev = [e for e in md.sensor_evidence if e.sensor == sensor and e.bearing_channel == bch][-1]
     if plot is not None:  # the plot needs the analysis' spectra: run the rules on that pair again
-        rd = diagnose_recording(rec, window_s=window_s, classifier=_rules((ev.method,)))
+        rd = diagnose_recording(
+            rec, window_s=window_s, classifier=_rules((ev.method,)), order_tracking=order_tracking
+        )
     else:
         from classify.evaluation.evaluate import RecordingDiagnosis
 

@@ -78,10 +78,26 @@ class RecordingDiagnosis:
     diagnosis: Diagnosis
     analysis: RecordingAnalysis
     window_s: float
+    #: why the speed is taken as constant when order tracking was asked for but not possible
+    speed_note: str | None = None
 
     @property
     def prediction(self) -> str:
         return self.diagnosis.prediction
+
+    @property
+    def speed(self) -> dict:
+        """Which speed the diagnosis used: the order tracking's source and range, or
+        ``{'source': 'constant', ...}`` at the recording's ``speed_rpm``."""
+        sp = getattr(self.diagnosis, "speed", None)
+        if sp is not None:
+            return dict(sp)
+        v = self.recording.speed_rpm
+        out = {"source": "constant", "order_tracked": False, "mean_speed_rpm": v, "min_speed_rpm": v,
+               "max_speed_rpm": v}  # fmt: skip
+        if self.speed_note:
+            out["note"] = self.speed_note
+        return out
 
     def to_dict(self) -> dict:
         r = self.recording
@@ -102,6 +118,7 @@ class RecordingDiagnosis:
             "evidence": self.diagnosis.evidence_summary(),
             **_build_labels(r.extra),
             **{k: v for k, v in self.diagnosis.to_dict().items() if k != "prediction"},
+            "speed": self.speed,
             # the machine-level fields, for a machine of this one sensor at its bearing
             "faulty_bearing": None if self.prediction == "normal" else r.channel,
             "bearings": [
@@ -253,7 +270,10 @@ def diagnose_recording(
     clf = base.set_params(fs_hz=recording.fs_hz, speed_rpm=recording.speed_rpm, bearing=recording.bearing)
     clf.fit(X)
     diag = clf.diagnose(X)
-    return RecordingDiagnosis(recording, diag, clf.analysis_, float(window_s))
+    note = None
+    if str(order_tracking).strip().lower() == "estimate":
+        note = "no tachometer or speed trace, and the speed estimated from the signal was not reliable"
+    return RecordingDiagnosis(recording, diag, clf.analysis_, float(window_s), note)
 
 
 def confusion_matrix(

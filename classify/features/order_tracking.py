@@ -35,6 +35,7 @@ import numpy as np
 import scipy.fft as sfft
 
 from frbd_data.errors import FrbdError, positive_number
+from frbd_data.recordings.tachometer import rising_edges
 
 __all__ = [
     "MODES",
@@ -136,45 +137,6 @@ def _check_angle(rev: np.ndarray, fs_hz: float, source: str) -> ShaftAngle:
 
 
 # ---- tachometer ---------------------------------------------------------------------------
-def rising_edges(tachometer, fs_hz: float) -> np.ndarray:
-    """Times in s of the rising edges of a pulse train, interpolated between samples.
-
-    The threshold is the mid level ``(min + max) / 2``; an edge is the first sample at or above it
-    after the signal has been below the lower quarter level ``min + (max - min) / 4`` (hysteresis:
-    noise on a pulse's top or bottom gives no extra edge). The edge time is the linear
-    interpolation of the two samples around the mid level: ``(i - 1 + (mid - x[i-1]) / (x[i] -
-    x[i-1])) / fs``.
-
-    Raises
-    ------
-    FrbdError
-        If the train is not finite or constant.
-    """
-    fs = positive_number("fs_hz", fs_hz, "Hz")
-    x = np.asarray(tachometer, dtype=np.float64).ravel()
-    if x.size < 2 or not np.isfinite(x).all():
-        raise FrbdError("tachometer: needs at least 2 finite samples")
-    lo, hi = float(x.min()), float(x.max())
-    if hi == lo:
-        raise FrbdError(f"tachometer: the pulse train is constant ({lo:g}): no pulses")
-    mid = 0.5 * (lo + hi)
-    low = lo + 0.25 * (hi - lo)
-    up = np.flatnonzero((x[:-1] < mid) & (x[1:] >= mid)) + 1  # first sample at/above mid
-    below = x < low
-    # index of the last sample below the low level at or before each sample
-    last_low = np.maximum.accumulate(np.where(below, np.arange(x.size), -1))
-    keep, prev = [], -1
-    for i in up:
-        if last_low[i - 1] > prev:  # re-armed since the previous edge
-            keep.append(i)
-            prev = i
-    idx = np.asarray(keep, dtype=np.int64)
-    if idx.size == 0:
-        return np.empty(0)
-    a, b = x[idx - 1], x[idx]
-    return (idx - 1 + (mid - a) / (b - a)) / fs
-
-
 def angle_from_tachometer(tachometer, fs_hz: float, *, pulses_per_revolution: int = 1) -> ShaftAngle:
     """The shaft angle from a tachometer pulse train sampled with the signal.
 

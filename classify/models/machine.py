@@ -213,11 +213,23 @@ class MachineDiagnoser:
         'cpw' (cepstrum pre-whitening, the default), 'raw' (no pre-whitening), 'drs' (discrete/random
         separation, then the band tree). A later method is used only when the ones before it confirm
         no family on any sensor; impulsiveness (rule 4) is always judged by the first.
+    order_tracking : str
+        :data:`classify.features.order_tracking.MODES` ('auto': a sensor with a tachometer or a
+        speed trace is order-tracked, :meth:`EnvelopeRuleClassifier.analyse_order_tracked`; one
+        without keeps the constant-speed analysis).
     """
 
-    def __init__(self, classifier=None, *, window_s: float = 1.0, methods: tuple[str, ...] = ("cpw",)):
+    def __init__(
+        self,
+        classifier=None,
+        *,
+        window_s: float = 1.0,
+        methods: tuple[str, ...] = ("cpw",),
+        order_tracking: str = "auto",
+    ):
         self.classifier = EnvelopeRuleClassifier() if classifier is None else classifier
         self.window_s = float(window_s)
+        self.order_tracking = order_tracking
         methods = tuple(methods)
         unknown = [m for m in methods if m not in METHODS]
         if unknown or not methods:
@@ -232,18 +244,26 @@ class MachineDiagnoser:
         with the signal processing of ``method`` (default: the first of ``methods``)."""
         from sklearn.base import clone
 
+        from classify.features.order_tracking import shaft_angle
         from classify.features.windowing import windows_of
+        from classify.models.rules import aggregate
 
         method = self.methods[0] if method is None else method
         out = []
         for s in machine.sensors:
             X = windows_of(s, self.window_s)
+            angle = shaft_angle(s, self.order_tracking)
             for b in machine.bearing_sensors:
+                speed = s.speed_rpm if angle is None else angle.mean_speed_rpm
                 clf = clone(self.classifier).set_params(
-                    fs_hz=s.fs_hz, speed_rpm=s.speed_rpm, bearing=b.bearing, **METHODS[method]
+                    fs_hz=s.fs_hz, speed_rpm=speed, bearing=b.bearing, **METHODS[method]
                 )
                 clf.fit(X)
-                out.append(SensorEvidence(s.channel, b.channel, clf.diagnose(X), method))
+                if angle is None:
+                    d = clf.diagnose(X)
+                else:
+                    d = aggregate(clf.analyse_order_tracked(s.signal, angle, X.shape[1]), clf.aggregate)
+                out.append(SensorEvidence(s.channel, b.channel, d, method))
         return out
 
     def diagnose(self, machine: Machine) -> MachineDiagnosis:

@@ -85,6 +85,8 @@ def load_one(
             missing.append("--fs")
         if file.suffix.lower() == ".parquet":
             missing = []  # a bearing-datasets row may carry them; the loader says what is missing
+        elif file.suffix.lower() in (".csv", ".txt") and "--rpm" in missing:
+            missing.remove("--rpm")  # a tachometer or speed column may give it; the loader says if not
         if missing:
             raise FrbdError(
                 f"'{file.name}' is a generic file: give {', '.join(missing)} (its rate, speed, bearing)"

@@ -830,6 +830,28 @@ def load_mfpt_dir(root, *, errors: str = "raise", progress: bool = False) -> lis
 
 # ---- generic files -----------------------------------------------------------------------
 def _csv_column(path: Path, column) -> tuple[np.ndarray, str]:
+    return _pick_column(_csv_frame(path), column, path)
+
+
+#: Column names (case-insensitive) of a generic file's speed channels: a once-per-revolution
+#: tachometer pulse train, and the instantaneous speed in rpm (bearing-datasets: a channel of
+#: quantity 'tachometer', and of quantity 'speed' in unit 'rpm').
+TACHOMETER_COLUMNS = ("tachometer", "tacho", "tach")
+SPEED_TRACE_COLUMNS = ("speed_rpm", "speed_trace_rpm")
+
+
+def _speed_columns(names) -> dict[str, str]:
+    """{'tachometer': column, 'speed_trace_rpm': column} of the speed channels among ``names``."""
+    out = {}
+    low = {str(n).strip().lower(): n for n in names}
+    for field_name, options in (("tachometer", TACHOMETER_COLUMNS), ("speed_trace_rpm", SPEED_TRACE_COLUMNS)):
+        hit = next((low[o] for o in options if o in low), None)
+        if hit is not None:
+            out[field_name] = hit
+    return out
+
+
+def _csv_frame(path: Path) -> pd.DataFrame:
     try:
         with path.open("r", encoding="utf-8-sig", errors="replace") as fh:
             head: list[str] = []
@@ -873,7 +895,7 @@ def _csv_column(path: Path, column) -> tuple[np.ndarray, str]:
         df.columns = [str(i) for i in range(df.shape[1])]
     else:
         df.columns = [str(c).strip() for c in df.columns]
-    return _pick_column(df, column, path)
+    return df
 
 
 def _pick_column(df: pd.DataFrame, column, path: Path) -> tuple[np.ndarray, str]:
@@ -1080,13 +1102,9 @@ def load_generic(
         bearing = own.get("bearing") if bearing is None else bearing
         unit = own.get("unit", unit) if unit == "g" else unit
         fault_type = own.get("fault_type", fault_type) if fault_type == "unknown" else fault_type
-    missing = [n for n, v in (("speed_rpm", speed_rpm), ("bearing", bearing)) if v is None]
-    if missing:
-        flags = {"speed_rpm": "--rpm", "bearing": "--bearing"}
-        raise FrbdError(
-            f"'{p}': give {' and '.join(missing)} ({', '.join(flags[m] for m in missing)}); "
-            "the file does not carry them"
-        )
+    if bearing is None or (speed_rpm is None and suffix not in (".csv", ".txt", ".parquet")):
+        _missing_operating_point(p, speed_rpm, bearing)
+    channels: dict = {}
     fs_given = None if fs_hz is None else positive_number("fs_hz", fs_hz, "Hz")
     if suffix == ".wav":
         x, name, fs_file = _wav_column(p, column)
@@ -1104,12 +1122,33 @@ def load_generic(
             raise FrbdError(f"'{p}': give the sampling rate fs_hz (Hz) for {suffix} files")
         fs = fs_given
         if suffix in (".csv", ".txt"):
-            x, name = _csv_column(p, column)
+            df = _csv_frame(p)
+            speed_cols = {k: c for k, c in _speed_columns(df.columns).items() if c != column}
+            sig_df = df.drop(columns=list(speed_cols.values())) if column is None and speed_cols else df
+            x, name = _pick_column(sig_df, column, p)
+            channels = {k: _pick_column(df, c, p)[0] for k, c in speed_cols.items() if c != name}
         elif suffix == ".npy":
             x, name = _npy_column(p, column)
         else:
-            x, name = _parquet_column(p, column, int(row))
+            x, name, channels = _parquet_signal_and_speed(p, column, int(row))
     rid = recording_id or (f"generic/{p.stem}" + (f"/{name}" if column is not None else ""))
+    extra = {"speed_source": "user"}
+    if channels:
+        what = f"'{p}'"
+        if speed_rpm is None:  # the mean speed of the file's own channels
+            if "speed_trace_rpm" in channels:
+                speed_rpm = float(np.mean(channels["speed_trace_rpm"]))
+            else:
+                from frbd_data.recordings.tachometer import mean_speed_rpm
+
+                try:
+                    speed_rpm = mean_speed_rpm(channels["tachometer"], fs)
+                except FrbdError as exc:
+                    raise FrbdError(f"{what}: {exc}") from None
+            extra["speed_source"] = "measured"
+        extra["speed_channels"] = sorted(channels)
+    if speed_rpm is None or bearing is None:
+        _missing_operating_point(p, speed_rpm, bearing)
     return Recording(
         signal=x,
         fs_hz=fs,
@@ -1125,8 +1164,37 @@ def load_generic(
         bearing_id=bearing_id or rid,
         source_file=str(p),
         label=p.stem,
-        extra={"speed_source": "user"},
+        extra=extra,
+        tachometer=channels.get("tachometer"),
+        speed_trace_rpm=channels.get("speed_trace_rpm"),
     )
+
+
+def _missing_operating_point(p: Path, speed_rpm, bearing) -> None:
+    missing = [n for n, v in (("speed_rpm", speed_rpm), ("bearing", bearing)) if v is None]
+    flags = {"speed_rpm": "--rpm", "bearing": "--bearing"}
+    raise FrbdError(
+        f"'{p}': give {' and '.join(missing)} ({', '.join(flags[m] for m in missing)}); "
+        "the file does not carry them"
+    )
+
+
+def _parquet_signal_and_speed(p: Path, column, row: int) -> tuple[np.ndarray, str, dict]:
+    """The signal column of a Parquet file and its speed channels (:data:`TACHOMETER_COLUMNS`,
+    :data:`SPEED_TRACE_COLUMNS`), each read as :func:`_parquet_column` reads the signal."""
+    import pyarrow.parquet as pq
+
+    try:
+        names = list(pq.ParquetFile(p).schema_arrow.names)
+    except Exception:
+        names = []  # _parquet_column reports the unreadable file
+    speed_cols = {k: c for k, c in _speed_columns(names).items() if c != column}
+    if column is None and speed_cols and "signal" not in names:
+        rest = [n for n in names if n not in speed_cols.values()]
+        if len(rest) == 1:
+            column = rest[0]
+    x, name = _parquet_column(p, column, row)
+    return x, name, {k: _parquet_column(p, c, row)[0] for k, c in speed_cols.items() if c != name}
 
 
 # ---- dispatch ----------------------------------------------------------------------------
