@@ -1097,6 +1097,7 @@ def load_generic(
         )
     if suffix == ".parquet":
         own = _parquet_row_metadata(p, int(row))
+        speed_user = speed_rpm
         fs_hz = own.get("fs_hz") if fs_hz is None else fs_hz
         speed_rpm = own.get("speed_rpm") if speed_rpm is None else speed_rpm
         bearing = own.get("bearing") if bearing is None else bearing
@@ -1131,6 +1132,8 @@ def load_generic(
             x, name = _npy_column(p, column)
         else:
             x, name, channels = _parquet_signal_and_speed(p, column, int(row))
+            if "speed_trace_rpm" in channels and speed_user is None:
+                speed_rpm = None  # a per-sample speed column, not a bearing-datasets row's speed
     rid = recording_id or (f"generic/{p.stem}" + (f"/{name}" if column is not None else ""))
     extra = {"speed_source": "user"}
     if channels:
@@ -1189,7 +1192,9 @@ def _parquet_signal_and_speed(p: Path, column, row: int) -> tuple[np.ndarray, st
     except Exception:
         names = []  # _parquet_column reports the unreadable file
     speed_cols = {k: c for k, c in _speed_columns(names).items() if c != column}
-    if column is None and speed_cols and "signal" not in names:
+    if "signal" in names:  # a bearing-datasets table: one row per signal, speed_rpm is its speed
+        speed_cols = {}
+    if column is None and speed_cols:
         rest = [n for n in names if n not in speed_cols.values()]
         if len(rest) == 1:
             column = rest[0]
