@@ -69,8 +69,32 @@ def diagnosis_ses(result, n_harmonics: int = 5):
     ff = d.fault_frequencies_hz
     f_max = (n_harmonics + 0.5) * max(ff["bpfi"], ff["bpfo"], ff["two_bsf"])
     X = windows_of(result.recording, result.window_s)
-    f, amp = averaged_ses(X, a.fs_hz, band, f_max, prewhiten=bool(a.params.get("prewhiten", True)))
+    prewhiten = bool(a.params.get("prewhiten", True))
+    if getattr(a, "speed", None) is not None:  # order-tracked: the SES in orders at the mean speed
+        return (*_order_tracked_ses(result.recording, a, X.shape[1], band, f_max, prewhiten), band, f_max)
+    f, amp = averaged_ses(X, a.fs_hz, band, f_max, prewhiten=prewhiten)
     return f, amp, band, f_max
+
+
+def _order_tracked_ses(recording, analysis, n: int, band, f_max: float, prewhiten: bool):
+    """:func:`averaged_ses` of an order-tracked analysis (the same shaft angle source)."""
+    import scipy.fft as sfft
+
+    from classify.features.order_tracking import order_envelope_spectra, shaft_angle
+
+    mode = {"tachometer": "tacho", "speed_trace": "trace"}.get(analysis.speed["source"], "estimate")
+    angle = shaft_angle(recording, mode)
+    x = np.asarray(recording.signal, dtype=np.float64)
+    Xf = sfft.rfft(x)
+    Xf[0] = 0.0
+    if prewhiten:
+        Xf = prewhiten_spectra(Xf[None, :])[0]
+    df = recording.fs_hz / n
+    n_lags = int(f_max / df) + 1
+    E = order_envelope_spectra(
+        Xf, x.size, recording.fs_hz, angle, band, n, n_lags, f_max / analysis.freqs.fr_hz
+    )
+    return np.arange(n_lags) * df, np.sqrt((np.abs(E) ** 2).mean(axis=0))
 
 
 def plot_ses(result, path, *, n_harmonics: int | None = None, overwrite: bool = False) -> Path:
@@ -121,11 +145,20 @@ def plot_ses(result, path, *, n_harmonics: int | None = None, overwrite: bool = 
     rec = result.recording
     ax.set_xlim(0, f_max)
     ax.set_ylim(0, top * 1.2)
-    ax.set_xlabel("frequency (Hz)")
+    sp = getattr(d, "speed", None)
+    if sp is None:
+        ax.set_xlabel("frequency (Hz)")
+        speed = f"{rec.speed_rpm:g} rpm"
+    else:
+        ax.set_xlabel(f"order x the mean shaft frequency {sp['mean_speed_rpm'] / 60:.2f} Hz (Hz)")
+        speed = (
+            f"order-tracked ({sp['source'].replace('_', ' ')}) {sp['min_speed_rpm']:.0f}-"
+            f"{sp['max_speed_rpm']:.0f} rpm"
+        )
     ax.set_ylabel("squared envelope amplitude (pre-whitened)")
     ax.set_title(
         f"{rec.recording_id or rec.source_file}: {d.prediction} ({d.rule}); "
-        f"band {band[0]:.0f}-{band[1]:.0f} Hz, {rec.speed_rpm:g} rpm, {rec.bearing.name}",
+        f"band {band[0]:.0f}-{band[1]:.0f} Hz, {speed}, {rec.bearing.name}",
         fontsize=9,
     )
     ax.legend(loc="upper right", fontsize=8)
