@@ -307,3 +307,64 @@ def test_cli_diagnose_reports_the_speed_source_and_can_turn_order_tracking_off(t
     assert r.exit_code == 2 and "Traceback" not in r.output
     assert "rising edge" in r.output and len(r.output.strip().splitlines()) == 1
     assert "--order-tracking" in CliRunner().invoke(main, ["diagnose", "--help"]).output
+
+
+class _RecordingModel:
+    """A model that keeps the windows it is given (to see what the feature models receive)."""
+
+    name = "spy"
+    classes_ = np.array(["inner", "normal", "outer", "rolling_element"])
+
+    def __init__(self):
+        self.seen = []
+
+    def predict_proba(self, w):
+        self.seen.append(w)
+        return np.tile([0.1, 0.2, 0.6, 0.1], (len(w), 1))
+
+
+def test_feature_models_get_the_recording_resampled_to_the_shaft_angle():
+    from classify.evaluation.evaluate import diagnose_recording_model
+    from classify.features.windowing import recording_windows
+
+    rec = varying_speed_recording("outer", RAMP, seed=1, duration_s=4.0)
+    m = _RecordingModel()
+    rd = diagnose_recording_model(rec, m)
+    w = m.seen[-1]
+    ref = recording_windows(resample_to_angle(rec), 1.0)
+    np.testing.assert_array_equal(w.X, ref.X)
+    assert w.meta["speed_rpm"].iloc[0] == pytest.approx(rec.speed_rpm, rel=1e-3)  # the mean speed
+    assert rd.speed["source"] == "tachometer" and rd.to_dict()["speed"]["order_tracked"]
+    plain = replace(rec, tachometer=None, speed_trace_rpm=None)
+    assert resample_to_angle(plain) is plain
+    rd = diagnose_recording_model(plain, m)
+    np.testing.assert_array_equal(m.seen[-1].X, recording_windows(plain, 1.0).X)
+    assert rd.speed["source"] == "constant"
+    diagnose_recording_model(rec, m, order_tracking="off")
+    np.testing.assert_array_equal(m.seen[-1].X, recording_windows(rec, 1.0).X)
+
+
+def test_machine_diagnoser_order_tracks_a_sensor_with_a_tachometer():
+    from classify.models.machine import MachineDiagnoser
+    from frbd_data.recordings.machine import Machine
+
+    rec = varying_speed_recording("inner", FLUCT, seed=6, noise_to_impact_rms=2.0)
+    m = Machine((rec,), (True,), "m", "inner", fault_channel=rec.channel)
+    md = MachineDiagnoser().diagnose(m)
+    assert md.prediction == "inner"
+    ev = MachineDiagnoser().sensor_evidence(m)[0].diagnosis
+    assert ev.speed["source"] == "tachometer"
+    assert MachineDiagnoser(order_tracking="off").diagnose(m).prediction != "inner"
+
+
+def test_the_plotted_order_tracked_spectrum_has_its_peak_at_the_found_harmonic():
+    from classify.plotting import diagnosis_ses
+
+    rec = varying_speed_recording("outer", RAMP, seed=8, noise_to_impact_rms=2.0)
+    rd = diagnose_recording(rec)
+    f, amp, band, f_max = diagnosis_ses(rd)
+    h1 = rd.diagnosis.harmonics[0]["frequency_hz"]  # BPFO at the mean speed, 3.585 x 20 Hz
+    assert h1 == pytest.approx(3.585 * 20.0, rel=0.02)
+    near = (f > h1 - 10) & (f < h1 + 10)
+    assert f[near][np.argmax(amp[near])] == pytest.approx(h1, abs=1.0)
+    assert amp[near].max() > 3 * np.median(amp[1:])

@@ -89,7 +89,7 @@ class RecordingDiagnosis:
     def speed(self) -> dict:
         """Which speed the diagnosis used: the order tracking's source and range, or
         ``{'source': 'constant', ...}`` at the recording's ``speed_rpm``."""
-        sp = getattr(self.diagnosis, "speed", None)
+        sp = getattr(self.diagnosis, "speed", None) or self.recording.extra.get("order_tracking")
         if sp is not None:
             return dict(sp)
         v = self.recording.speed_rpm
@@ -588,23 +588,29 @@ def _model_diagnosis(recording: Recording, model, proba: np.ndarray, window_s: f
 
 
 def diagnose_recording_model(
-    recording: Recording, model, *, window_s: float = WINDOW_S
+    recording: Recording, model, *, window_s: float = WINDOW_S, order_tracking: str = "auto"
 ) -> RecordingDiagnosis:
     """Diagnose one recording with a trained :class:`~classify.models.WindowModel`.
 
     The recording is cut into windows of ``window_s`` seconds (in m/s^2, as in training); the
     decision is the class of the largest mean window probability (ties: the first in
-    ``model.classes_``).
+    ``model.classes_``). A recording with a tachometer or a speed trace is first resampled to a
+    constant angular rate at its mean speed
+    (:func:`classify.features.order_tracking.resample_to_angle`; ``order_tracking='off'``: not);
+    one without is used as it is.
 
     Returns
     -------
     RecordingDiagnosis
-        ``diagnosis`` is a :class:`ModelDiagnosis`; ``analysis`` is None.
+        ``diagnosis`` is a :class:`ModelDiagnosis`; ``analysis`` is None; ``recording`` the
+        resampled one when order-tracked.
     """
+    from classify.features.order_tracking import resample_to_angle
     from classify.features.windowing import recording_windows
 
     if not isinstance(recording, Recording):
         raise TypeError(f"recording must be a Recording, got {type(recording).__name__}")
+    recording = resample_to_angle(recording, mode=order_tracking)
     w = recording_windows(recording, window_s)
     return _model_diagnosis(recording, model, model.predict_proba(w), window_s)
 
@@ -629,12 +635,14 @@ def diagnose_recordings_model(
     FrbdError
         As :func:`diagnose_recording_model`, for the first recording that cannot be diagnosed.
     """
+    from classify.features.order_tracking import resample_to_angle
     from classify.features.windowing import recording_windows
 
     recs = list(recordings)
     for r in recs:
         if not isinstance(r, Recording):
             raise TypeError(f"recording must be a Recording, got {type(r).__name__}")
+    recs = [resample_to_angle(r) for r in recs]  # the same object without speed information
     ids = [r.recording_id for r in recs]
     if len(recs) < 2 or len({r.fs_hz for r in recs}) > 1 or not all(ids) or len(set(ids)) < len(ids):
         return [diagnose_recording_model(r, model, window_s=window_s) for r in recs]
