@@ -319,7 +319,7 @@ class DatasetWriter:
         self.sims = sims
         self.overwrite = overwrite
         self.n_parts = math.ceil(len(sims) / spec.part_size)
-        self.n_signals = len(sims) * spec.n_segments
+        self.n_signals = len(sims) * spec.signals_per_simulation
         self.status = "new"
         self.done: set[int] = set()
         self.failed: list[dict] = []
@@ -503,7 +503,7 @@ class DatasetWriter:
         self.failed = sorted(
             (f for rec in records for f in rec.get("failed", [])), key=lambda f: f["sim_index"]
         )
-        expected = self.n_signals - len(self.failed) * self.spec.n_segments
+        expected = self.n_signals - len(self.failed) * self.spec.signals_per_simulation
         if expected == 0:
             first = self.failed[0]
             raise SimulationFailedError(
@@ -696,8 +696,8 @@ class SimDataset:
 
     def signal(self, key, dtype=None) -> np.ndarray:
         """Samples of one signal (by ``signal_id`` or row position in ``metadata``): a read-only
-        float32 array in the dataset's unit (``manifest['frbd']['signal_unit']``), or a copy in
-        ``dtype``."""
+        float32 array in its row's ``unit`` (the ``acc`` channel's: ``manifest['frbd']['signal_unit']``;
+        ``tacho``: V, ``speed``: rpm), or a copy in ``dtype``."""
         file, group, row = self._where(key)
         path = self.path / "signals" / file
         offsets, values = _row_group(str(path), group, os.getpid(), path.stat().st_mtime_ns)
