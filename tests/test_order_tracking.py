@@ -368,3 +368,26 @@ def test_the_plotted_order_tracked_spectrum_has_its_peak_at_the_found_harmonic()
     near = (f > h1 - 10) & (f < h1 + 10)
     assert f[near][np.argmax(amp[near])] == pytest.approx(h1, abs=1.0)
     assert amp[near].max() > 3 * np.median(amp[1:])
+
+
+@pytest.mark.parametrize("ext", ["csv", "parquet"])
+def test_load_generic_reads_the_speed_channels_frbd_simulate_writes(tmp_path, ext):
+    from frbd_data.cli import main
+
+    prof = tmp_path / "profile.csv"
+    prof.write_text("time_s,speed_rpm\n0,900\n0.3,1200\n")
+    out = tmp_path / f"sim.{ext}"
+    args = ["simulate", "--bearing", "6205-2RS", "--defect", "outer", "--duration-s", "0.3"]
+    r = CliRunner().invoke(main, [*args, "--speed-profile", str(prof), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    rec = load_generic(out, fs_hz=FS if ext == "csv" else None, bearing="6205-2RS")
+    assert rec.tachometer is not None and rec.speed_trace_rpm is not None
+    assert rec.speed_trace_rpm[0] == pytest.approx(900, abs=1) and rec.speed_trace_rpm[-1] == pytest.approx(
+        1200, abs=2
+    )
+    a = shaft_angle(rec)
+    assert a.source == "tachometer"
+    b = angle_from_speed_trace(rec.speed_trace_rpm, rec.fs_hz)
+    # the tachometer's angle and the integrated trace agree to a small part of a revolution
+    d = (a.revolutions - a.revolutions.mean()) - (b.revolutions - b.revolutions.mean())
+    assert np.abs(d).max() < 0.02

@@ -1191,9 +1191,9 @@ def _parquet_signal_and_speed(p: Path, column, row: int) -> tuple[np.ndarray, st
         names = list(pq.ParquetFile(p).schema_arrow.names)
     except Exception:
         names = []  # _parquet_column reports the unreadable file
-    speed_cols = {k: c for k, c in _speed_columns(names).items() if c != column}
-    if "signal" in names:  # a bearing-datasets table: one row per signal, speed_rpm is its speed
-        speed_cols = {}
+    table = "signal" in names  # a bearing-datasets table: one row per signal, speed_rpm is its speed
+    speed_cols = _speed_columns([n for n in names if not (table and n.lower() == "speed_rpm")])
+    speed_cols = {k: c for k, c in speed_cols.items() if c != column}
     if column is None and speed_cols:
         rest = [n for n in names if n not in speed_cols.values()]
         if len(rest) == 1:
