@@ -636,7 +636,12 @@ class EnvelopeRuleClassifier(ClassifierMixin, BaseEstimator):
             E = order_envelope_spectra(
                 Xfull, n_full, fs, angle, (band.f_lo_hz, band.f_hi_hz), n, n_lags, max_order
             )
-            return E.real * E.real + E.imag * E.imag
+            P = E.real * E.real + E.imag * E.imag
+            # each window scaled to a unit median: at varying speed the windows' levels differ (the
+            # vibration grows with speed), and the averaged-spectrum threshold assumes W equally
+            # weighted spectra; a window's own evidence (dB over its local floor) does not change
+            med = np.median(P[:, 1:], axis=1, keepdims=True)
+            return P / np.where(med > 0, med, 1.0)
 
         sk_bands = band_tree(n, fs, f_max_hz=fs * USABLE_BANDWIDTH_FRACTION, min_bandwidth_hz=min_bw)
         sk = spectral_kurtosis(Xf, sk_bands) if sk_bands else np.zeros((nw, 1))
