@@ -391,3 +391,64 @@ def test_load_generic_reads_the_speed_channels_frbd_simulate_writes(tmp_path, ex
     # the tachometer's angle and the integrated trace agree to a small part of a revolution
     d = (a.revolutions - a.revolutions.mean()) - (b.revolutions - b.revolutions.mean())
     assert np.abs(d).max() < 0.02
+
+
+RUNUP_BUILDER = '''
+"""A rig recorded during run-ups: acceleration, a tachometer and a speed channel per recording."""
+import json
+from pathlib import Path
+
+import numpy as np
+
+CHANNELS = {
+    "tb": {"sensor_location": "test_bearing", "quantity": "acceleration", "unit": "g", "sensitivity": "none"},
+    "tach": {"sensor_location": "motor_shaft", "quantity": "tachometer", "unit": "V", "sensitivity": "none"},
+    "spd": {"sensor_location": "motor_shaft", "quantity": "speed", "unit": "rpm", "sensitivity": "none"},
+}
+
+
+def recordings(raw_dir):
+    for f in sorted(Path(raw_dir).glob("*.npz")):
+        z = np.load(f)
+        yield {**json.loads(str(z["info"])), "signals": {c: z[c] for c in CHANNELS}}
+'''
+
+
+def test_a_bearing_datasets_build_with_tachometer_and_speed_signals_is_order_tracked(tmp_path):
+    bd = pytest.importorskip("bearing_datasets")
+    from test_built_datasets import _private_spec, offline
+
+    from frbd_data.recordings.built import open_built
+
+    raw = tmp_path / "raw"
+    raw.mkdir()
+    rec = varying_speed_recording("outer", RAMP, seed=12, noise_to_impact_rms=2.0)
+    orders = BEARING.fault_orders()
+    info = {
+        "recording_id": "runup_outer",
+        "native_label": "OR_RUNUP",
+        "fault_type": "outer",
+        "fault_location": "test_bearing",
+        "fault_origin": "artificial",
+        "fault_size_mm": 0.5,
+        "speed_profile": "increasing",  # and no speed_rpm
+        "bearing_id": "tb-1",
+        "fs": FS,
+        "bearing_model": "6205-2RS",
+        **{k: float(orders[k]) for k in ("bpfo", "bpfi", "bsf", "ftf")},
+    }
+    signals = {"tb": rec.signal, "tach": rec.tachometer, "spd": rec.speed_trace_rpm}
+    np.savez(raw / "runup_outer.npz", info=np.array(json.dumps(info)), **signals)
+    spec = _private_spec(
+        tmp_path / "spec", "runup_rig", {"path": str(raw), "include": "*.npz"}, RUNUP_BUILDER
+    )
+    with offline():
+        bd.build(spec, root=tmp_path / "root")
+    built = open_built("runup_rig", root=tmp_path / "root")
+    r = built.recording("runup_outer/tb")
+    assert r.tachometer is not None and r.speed_trace_rpm is not None
+    np.testing.assert_allclose(r.speed_trace_rpm, rec.speed_trace_rpm)
+    assert r.speed_rpm == pytest.approx(float(np.mean(rec.speed_trace_rpm)))  # no speed_rpm in the build
+    assert r.extra["speed_source"] == "measured"
+    rd = diagnose_recording(r)
+    assert rd.prediction == "outer" and rd.speed["source"] == "tachometer"

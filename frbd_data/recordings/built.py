@@ -554,6 +554,7 @@ class BuiltDataset:
             mask &= keep
         if not mask.any():
             raise FrbdError(f"{self.name} ('{self.path}') has no signals")
+        self._speed_rows, self._speed_meta = _speed_channel_rows(meta)
         self.metadata = meta[mask].reset_index(drop=True)
         self.labels = signal_labels(self.metadata).set_index(self.metadata["signal_id"].astype(str))
         self._names = self._bearing_names(self.metadata)
@@ -769,11 +770,18 @@ class BuiltDataset:
                 sid, f"quantity {quantity!r} ({stored}) is not a vibration: frbd diagnoses accelerations"
             )
         profile = str(get("speed_profile", "constant"))
-        if speed_rpm is None and profile not in _CONSTANT_SPEED:
+        channels = self._speed_channels(row)
+        if speed_rpm is None and profile not in _CONSTANT_SPEED and not channels:
             raise SignalError(
-                sid, f"speed_profile {profile!r}: frbd's diagnosers need one constant shaft speed per signal"
+                sid,
+                f"speed_profile {profile!r} without a tachometer or speed channel: frbd's diagnosers need "
+                "one constant shaft speed per signal, or the shaft angle to order-track it",
             )
-        if speed_rpm is None:
+        given = get("speed_rpm")
+        no_speed = given is None or pd.isna(pd.to_numeric(pd.Series([given]), errors="coerce").iloc[0])
+        if speed_rpm is None and channels and no_speed:
+            speed, source = _channels_mean_rpm(channels, float(get("fs")), sid), "measured"
+        elif speed_rpm is None:
             speed = _number(get("speed_rpm"), "speed_rpm", "rpm", sid)
             source = "dataset"
         else:
@@ -824,8 +832,27 @@ class BuiltDataset:
             bearing_id=str(get("bearing_id", get("recording_id", sid))),
             source_file=str(get("source_file", "")),
             label=str(get("native_label", "")),
-            extra=extra,
+            extra=extra if not channels else {**extra, "speed_channels": sorted(channels)},
+            tachometer=channels.get("tachometer"),
+            speed_trace_rpm=channels.get("speed_trace_rpm"),
         )
+
+    def _speed_channels(self, row: pd.Series) -> dict[str, np.ndarray]:
+        """The tachometer (quantity 'tachometer') and speed trace (quantity 'speed', read in rpm)
+        recorded with this signal: the signals of its acquisition (``recording_id``) with its rate and
+        length, which order tracking uses (:mod:`classify.features.order_tracking`)."""
+        rid = str(row.get("recording_id", ""))
+        out: dict[str, np.ndarray] = {}
+        for field_name, sid2 in self._speed_rows.get(rid, {}).items():
+            other = self._speed_meta.get(sid2, {})
+            if other.get("fs") != row.get("fs") or other.get("n_samples") != row.get("n_samples"):
+                continue
+            unit = "rpm" if field_name == "speed_trace_rpm" else None
+            try:
+                out[field_name] = self._ds.signal(sid2, unit=unit, dtype=np.float64)
+            except ValueError:
+                continue  # a speed in a unit bearing-datasets cannot convert to rpm: not used
+        return out
 
     def _samples(self, sid: str, quantity: str, stored: str) -> tuple[np.ndarray, str]:
         """The samples in m/s^2 (bearing-datasets' conversion) or, when that is impossible, raw."""
@@ -838,6 +865,34 @@ class BuiltDataset:
                 return self._ds.signal(sid, unit="V", dtype=np.float64), "V"
             reason = str(exc).strip().splitlines()[0].removeprefix(f"{sid}: ")
             raise SignalError(sid, f"cannot read it in m/s^2: {reason}") from None
+
+
+def _speed_channel_rows(meta: pd.DataFrame) -> tuple[dict[str, dict[str, str]], dict[str, dict]]:
+    """The speed channels of a build's acquisitions: recording_id -> {'tachometer': signal_id,
+    'speed_trace_rpm': signal_id}, and signal_id -> {'fs', 'n_samples'} of those signals."""
+    if "quantity" not in meta or "recording_id" not in meta:
+        return {}, {}
+    rows: dict[str, dict[str, str]] = {}
+    info: dict[str, dict] = {}
+    q = meta["quantity"].astype(str)
+    for quantity, field_name in (("tachometer", "tachometer"), ("speed", "speed_trace_rpm")):
+        for _, r in meta[q == quantity].iterrows():
+            sid = str(r["signal_id"])
+            rows.setdefault(str(r["recording_id"]), {}).setdefault(field_name, sid)
+            info[sid] = {"fs": r.get("fs"), "n_samples": r.get("n_samples")}
+    return rows, info
+
+
+def _channels_mean_rpm(channels: dict, fs_hz: float, sid: str) -> float:
+    """Mean speed of a signal's speed channels: the trace's mean, else the tachometer's."""
+    if "speed_trace_rpm" in channels:
+        return positive_number("speed_rpm", float(np.mean(channels["speed_trace_rpm"])), "rpm")
+    from frbd_data.recordings.tachometer import mean_speed_rpm
+
+    try:
+        return mean_speed_rpm(channels["tachometer"], fs_hz)
+    except FrbdError as exc:
+        raise SignalError(sid, str(exc)) from None
 
 
 def _number(value, name: str, unit: str, sid: str) -> float:
