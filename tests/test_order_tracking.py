@@ -104,7 +104,11 @@ def test_resampling_a_pure_order_under_a_run_up_gives_one_line_at_that_order():
 
 
 def test_order_envelope_spectrum_of_a_modulated_resonance_is_a_line_at_the_order():
-    """(1 + cos(2 pi o theta)) * carrier at 3 kHz: the squared envelope holds order o (and 2o)."""
+    """(1 + cos(2 pi o theta)) * carrier at 3 kHz under the run-up. Its squared envelope is
+    1.5 + 2 cos(2 pi o theta) + 0.5 cos(4 pi o theta): by hand, in the rfft / m normalisation the
+    order-o line is 1 against 1.5 at 0 Hz, scalloped by the rectangular window: o = 3.585 is bin
+    71.7 of 1 s windows at the mean 20 Hz, 0.3 bin from bin 72, so |E[72]| / |E[0]| =
+    (1 / 1.5) sinc(0.3) = 0.572."""
     order = 3.585
     t = _t()
     theta = RAMP.revolutions_at(t)
@@ -114,15 +118,15 @@ def test_order_envelope_spectrum_of_a_modulated_resonance_is_a_line_at_the_order
     Xf = sfft.rfft(x)
     E = order_envelope_spectra(Xf, x.size, FS, angle, (2000.0, 4000.0), n_win, n_lags, max_order=20.0)
     assert E.shape == (10, n_lags)
-    k = int(round(order * 20.0))  # 1 s windows at the mean 20 Hz: bin = order * 20
+    ratio = np.abs(E[:, 72]) / np.abs(E[:, 0])
+    np.testing.assert_allclose(ratio, np.sinc(0.3) / 1.5, rtol=0.01)
     P = np.abs(E[:, 1:]) ** 2
-    share = P[:, k - 2 : k + 1].sum(axis=1) / P.sum(axis=1)  # bins k-1..k+1 of E (P starts at bin 1)
-    assert (share > 0.6).all()  # order o holds (1/2)^2 / ((1/2)^2 + (1/8)^2 ...) of the AC power
-    # the squared envelope of |1 + cos|^2 has lines at o (amplitude 2 * 1/2 ... ) and 2o, nothing else
+    share = P[:, 70:73].sum(axis=1) / P.sum(axis=1)  # bins 71-73 of E
+    assert (share > 0.85).all()
+    # the constant-speed SES of the same windows smears it: bins 71-73 hold a few % at most
     E0 = band_ses(window_spectra(x.reshape(10, n_win)), n_win, 2000, 4000, n_lags)
     P0 = np.abs(E0[:, 1:]) ** 2
-    share0 = P0[:, k - 2 : k + 1].sum(axis=1) / P0.sum(axis=1)
-    assert (share0 < 0.3).all()  # constant-speed windows smear it
+    assert (P0[:, 70:73].sum(axis=1) / P0.sum(axis=1) < 0.25).all()
 
 
 def test_the_cubic_interpolation_of_the_oversampled_envelope_is_accurate():
