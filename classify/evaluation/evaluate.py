@@ -32,7 +32,7 @@ import numpy as np
 import pandas as pd
 
 from classify.features.windowing import windows_of
-from classify.models.rules import CLASSES, Diagnosis, EnvelopeRuleClassifier, RecordingAnalysis
+from classify.models.rules import CLASSES, Diagnosis, EnvelopeRuleClassifier, RecordingAnalysis, aggregate
 from frbd_data.errors import FrbdError, UnknownNameError
 from frbd_data.recordings.loaders import BATCH_ERRORS, LoadFailure, RecordingFailedError, failure_reason
 from frbd_data.recordings.recording import Recording, Windows
@@ -78,10 +78,26 @@ class RecordingDiagnosis:
     diagnosis: Diagnosis
     analysis: RecordingAnalysis
     window_s: float
+    #: why the speed is taken as constant when order tracking was asked for but not possible
+    speed_note: str | None = None
 
     @property
     def prediction(self) -> str:
         return self.diagnosis.prediction
+
+    @property
+    def speed(self) -> dict:
+        """Which speed the diagnosis used: the order tracking's source and range, or
+        ``{'source': 'constant', ...}`` at the recording's ``speed_rpm``."""
+        sp = getattr(self.diagnosis, "speed", None) or self.recording.extra.get("order_tracking")
+        if sp is not None:
+            return dict(sp)
+        v = self.recording.speed_rpm
+        out = {"source": "constant", "order_tracked": False, "mean_speed_rpm": v, "min_speed_rpm": v,
+               "max_speed_rpm": v}  # fmt: skip
+        if self.speed_note:
+            out["note"] = self.speed_note
+        return out
 
     def to_dict(self) -> dict:
         r = self.recording
@@ -102,6 +118,7 @@ class RecordingDiagnosis:
             "evidence": self.diagnosis.evidence_summary(),
             **_build_labels(r.extra),
             **{k: v for k, v in self.diagnosis.to_dict().items() if k != "prediction"},
+            "speed": self.speed,
             # the machine-level fields, for a machine of this one sensor at its bearing
             "faulty_bearing": None if self.prediction == "normal" else r.channel,
             "bearings": [
@@ -207,8 +224,13 @@ def diagnose_recording(
     *,
     window_s: float = WINDOW_S,
     classifier: EnvelopeRuleClassifier | None = None,
+    order_tracking: str = "auto",
 ) -> RecordingDiagnosis:
     """Diagnose one recording with the rule-based classifier at its own rate, speed and bearing.
+
+    A recording with a tachometer or a speed trace is order-tracked
+    (:meth:`EnvelopeRuleClassifier.analyse_order_tracked`, at its mean speed); one without keeps
+    the constant-speed analysis of its windows, bit for bit.
 
     Parameters
     ----------
@@ -218,6 +240,9 @@ def diagnose_recording(
     classifier : EnvelopeRuleClassifier, optional
         Its settings are used (``fs_hz``, ``speed_rpm`` and ``bearing`` are replaced by the
         recording's); default settings otherwise.
+    order_tracking : str
+        :data:`classify.features.order_tracking.MODES`: 'auto' (tachometer, else speed trace, else
+        constant speed), 'off', 'tacho', 'trace', 'estimate' (also from the signal itself).
 
     Returns
     -------
@@ -225,14 +250,30 @@ def diagnose_recording(
     """
     from sklearn.base import clone
 
+    from classify.features.order_tracking import shaft_angle
+
     if not isinstance(recording, Recording):
         raise TypeError(f"recording must be a Recording, got {type(recording).__name__}")
+    angle = shaft_angle(recording, order_tracking)
+    if angle is not None:
+        base = EnvelopeRuleClassifier() if classifier is None else clone(classifier)
+        X0 = windows_of(recording, window_s)[:1]  # the length check and its message; fit validates
+        n = X0.shape[1]
+        clf = base.set_params(
+            fs_hz=recording.fs_hz, speed_rpm=angle.mean_speed_rpm, bearing=recording.bearing
+        )
+        clf.fit(X0)
+        analysis = clf.analyse_order_tracked(recording.signal, angle, n)
+        return RecordingDiagnosis(recording, aggregate(analysis, clf.aggregate), analysis, float(window_s))
     X = windows_of(recording, window_s)
     base = EnvelopeRuleClassifier() if classifier is None else clone(classifier)
     clf = base.set_params(fs_hz=recording.fs_hz, speed_rpm=recording.speed_rpm, bearing=recording.bearing)
     clf.fit(X)
     diag = clf.diagnose(X)
-    return RecordingDiagnosis(recording, diag, clf.analysis_, float(window_s))
+    note = None
+    if str(order_tracking).strip().lower() == "estimate":
+        note = "no tachometer or speed trace, and the speed estimated from the signal was not reliable"
+    return RecordingDiagnosis(recording, diag, clf.analysis_, float(window_s), note)
 
 
 def confusion_matrix(
@@ -547,23 +588,29 @@ def _model_diagnosis(recording: Recording, model, proba: np.ndarray, window_s: f
 
 
 def diagnose_recording_model(
-    recording: Recording, model, *, window_s: float = WINDOW_S
+    recording: Recording, model, *, window_s: float = WINDOW_S, order_tracking: str = "auto"
 ) -> RecordingDiagnosis:
     """Diagnose one recording with a trained :class:`~classify.models.WindowModel`.
 
     The recording is cut into windows of ``window_s`` seconds (in m/s^2, as in training); the
     decision is the class of the largest mean window probability (ties: the first in
-    ``model.classes_``).
+    ``model.classes_``). A recording with a tachometer or a speed trace is first resampled to a
+    constant angular rate at its mean speed
+    (:func:`classify.features.order_tracking.resample_to_angle`; ``order_tracking='off'``: not);
+    one without is used as it is.
 
     Returns
     -------
     RecordingDiagnosis
-        ``diagnosis`` is a :class:`ModelDiagnosis`; ``analysis`` is None.
+        ``diagnosis`` is a :class:`ModelDiagnosis`; ``analysis`` is None; ``recording`` the
+        resampled one when order-tracked.
     """
+    from classify.features.order_tracking import resample_to_angle
     from classify.features.windowing import recording_windows
 
     if not isinstance(recording, Recording):
         raise TypeError(f"recording must be a Recording, got {type(recording).__name__}")
+    recording = resample_to_angle(recording, mode=order_tracking)
     w = recording_windows(recording, window_s)
     return _model_diagnosis(recording, model, model.predict_proba(w), window_s)
 
@@ -588,12 +635,14 @@ def diagnose_recordings_model(
     FrbdError
         As :func:`diagnose_recording_model`, for the first recording that cannot be diagnosed.
     """
+    from classify.features.order_tracking import resample_to_angle
     from classify.features.windowing import recording_windows
 
     recs = list(recordings)
     for r in recs:
         if not isinstance(r, Recording):
             raise TypeError(f"recording must be a Recording, got {type(r).__name__}")
+    recs = [resample_to_angle(r) for r in recs]  # the same object without speed information
     ids = [r.recording_id for r in recs]
     if len(recs) < 2 or len({r.fs_hz for r in recs}) > 1 or not all(ids) or len(set(ids)) < len(ids):
         return [diagnose_recording_model(r, model, window_s=window_s) for r in recs]
