@@ -58,7 +58,6 @@ def _profile(kind: str, seed: int, source: str):
 def make_recording(fault: str, kind: str, seed: int, source: str, noise: float):
     """One signal: ``fault`` ('outer', 'inner', 'rolling_element', 'normal') under ``kind`` ('run-up'
     or 'fluctuation')."""
-    from dataclasses import replace
 
     profile = _profile(kind, seed, source)
     if source == "synthetic":
@@ -78,10 +77,7 @@ def make_recording(fault: str, kind: str, seed: int, source: str, noise: float):
     res = simulate(
         BEARING, Operating(speed_profile=profile), defects, duration_s=DURATION_S, fs_hz=FS_HZ, seed=seed
     )
-    rec = res.to_recording(recording_id=f"sim/{kind}/{fault}/seed{seed}")
-    if rec.tachometer is None:  # until to_recording fills the speed channels itself
-        rec = replace(rec, tachometer=res.tachometer_v, speed_trace_rpm=res.speed_trace_rpm)
-    return rec
+    return res.to_recording(recording_id=f"sim/{kind}/{fault}/seed{seed}")
 
 
 def _score(rows: list[dict], key: str) -> dict:

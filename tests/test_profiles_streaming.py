@@ -20,6 +20,7 @@ from frbd_data.physics import _kernels
 from frbd_data.physics.defects import Spall
 from frbd_data.physics.profiles import LoadProfile, SpeedProfile, angle_from_table, cumulative_angle
 from frbd_data.physics.simulator import ModelOptions, Operating, Sensor, simulate, simulate_stream
+from frbd_data.recordings.loaders import load_recording
 
 B = catalogue("6203-2RS")
 INNER = Spall("inner", 0.3, 0.4, 0.15)
@@ -249,6 +250,12 @@ def test_saved_stream_has_the_bytes_of_numpy_and_a_samples_table(tmp_path, monke
     np.testing.assert_array_equal(t.column(2).to_numpy(), ref.speed_trace_rpm)
     meta = json.loads(pf.schema_arrow.metadata[b"frbd"])
     assert meta["operating"]["speed_profile"]["kind"] == "ramp" and meta["provenance"]["frbd"]
+    # read back as a recording: rate, mean speed, bearing and label from the metadata, the channels
+    rec = load_recording(tmp_path / "a.parquet")
+    assert (rec.fs_hz, rec.bearing.name, rec.fault_type) == (12_000.0, "6203-2RS", "inner")
+    assert rec.speed_rpm == pytest.approx(float(np.mean(ref.speed_trace_rpm)), rel=1e-9)  # the trace's mean
+    assert np.array_equal(rec.signal, ref.acceleration)
+    np.testing.assert_array_equal(rec.tachometer, ref.tachometer_v)
 
 
 def test_cli_speed_and_load_profiles(tmp_path):

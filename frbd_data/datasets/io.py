@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from frbd_data.errors import check_output_path
+from frbd_data.physics.profiles import varying_speed
 
 SUFFIXES = (".npy", ".csv", ".parquet")
 #: longest signal written as one bearing-datasets Parquet row (32 MB of float64); longer ones are
@@ -114,18 +115,13 @@ def _write_parquet(result, path: Path) -> None:
     row = metadata_row(result)
     cols = {k: [v] for k, v in row.items()}
     cols["signal"] = [np.asarray(result.acceleration, dtype=np.float64)]
-    if _varying_speed(result.metadata):
+    if varying_speed(result.metadata):
         cols["tachometer"] = [result.tachometer_v]
         cols["speed_trace_rpm"] = [result.speed_trace_rpm]
     table = pa.table(cols)
     meta = dict(table.schema.metadata or {})
     meta[b"frbd"] = _file_metadata(result)
     pq.write_table(table.replace_schema_metadata(meta), path, compression="zstd")
-
-
-def _varying_speed(metadata: dict) -> bool:
-    op = metadata["operating"]
-    return bool(op.get("speed_profile")) or op.get("ramp_s", 0.0) > 0
 
 
 def _acc_column(unit: str) -> str:
@@ -138,7 +134,7 @@ def save_stream(stream, path, *, overwrite: bool = False) -> Path:
     p = check_output_path(path, overwrite, "output", SUFFIXES)
     tmp = p.with_name(f".{p.name}.tmp-{os.getpid()}")
     suffix = p.suffix.lower()
-    channels = _varying_speed(stream.metadata)
+    channels = varying_speed(stream.metadata)
     try:
         if suffix == ".npy":
             with open(tmp, "wb") as fh:

@@ -22,7 +22,7 @@ import numpy as np
 
 from frbd_data.errors import FrbdError
 
-__all__ = ["LoadProfile", "SpeedProfile", "angle_from_table", "cumulative_angle"]
+__all__ = ["LoadProfile", "SpeedProfile", "angle_from_table", "cumulative_angle", "varying_speed"]
 
 
 def _knots(name: str, unit: str, time_s, values, *, positive_somewhere: bool) -> tuple[tuple, tuple]:
@@ -221,6 +221,13 @@ def angle_from_table(t: np.ndarray, tk: np.ndarray, wk: np.ndarray, thk: np.ndar
     span = np.where(nxt > k, tk[nxt] - tk[k], 1.0)
     slope = np.where((nxt > k) & (dtk >= 0), (wk[nxt] - wk[k]) / span, 0.0)
     return thk[k] + wk[k] * dtk + 0.5 * slope * dtk * dtk
+
+
+def varying_speed(metadata: dict) -> bool:
+    """True when a simulation's speed changes during its signal (a speed profile or a run-up
+    ``ramp_s``), from its metadata."""
+    op = metadata["operating"]
+    return bool(op.get("speed_profile")) or op.get("ramp_s", 0.0) > 0
 
 
 def _read_csv(path, column: str) -> tuple[np.ndarray, np.ndarray]:

@@ -439,7 +439,9 @@ class SimulationResult:
 
     def to_recording(self, recording_id: str | None = None):
         """The signal as a :class:`frbd_data.recordings.Recording` (dataset 'frbd_sim'), so that
-        simulated and measured data share one code path (features, diagnosis, evaluation)."""
+        simulated and measured data share one code path (features, diagnosis, evaluation); at a
+        varying speed (a speed profile or a run-up) with its tachometer and speed trace, so that
+        the diagnosis tracks the shaft angle."""
         from frbd_data.recordings.recording import Recording
 
         md = self.metadata
@@ -464,6 +466,11 @@ class SimulationResult:
             bearing_id=rid,
             label=md["fault_type"],
             extra={"simulation": {k: v for k, v in md.items() if k != "bearing"}},
+            **(
+                {"tachometer": self.tachometer_v, "speed_trace_rpm": self.speed_trace_rpm}
+                if profiles.varying_speed(md)
+                else {}
+            ),
         )
 
 

@@ -31,6 +31,7 @@ first one as single-file loading does.
 from __future__ import annotations
 
 import functools
+import json
 import math
 import re
 import warnings
@@ -1026,6 +1027,18 @@ def _parquet_row_metadata(path: Path, row: int) -> dict:
         pf = pq.ParquetFile(path)
     except Exception:
         return {}  # _parquet_column reports the unreadable file
+    meta = pf.schema_arrow.metadata or {}
+    if meta.get(b"frbd_layout") == b"samples":
+        # a long frbd simulate signal written as a table of samples: its row's fields are in the
+        # file's frbd metadata (frbd_data.datasets.io.save_stream)
+        try:
+            md = json.loads(meta[b"frbd"])
+        except (KeyError, ValueError):
+            return {}
+        own = {"fs_hz": md.get("fs_hz"), "speed_rpm": md.get("speed_rpm"), "bearing": md.get("bearing_model")}
+        own["unit"] = "g" if md.get("unit") == "g" else "m/s^2"
+        own["fault_type"] = md.get("fault_type")
+        return {k: v for k, v in own.items() if v is not None}
     names = [c for c in _PARQUET_ROW_FIELDS if c in pf.schema_arrow.names]
     if not names:
         return {}
