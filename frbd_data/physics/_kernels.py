@@ -587,7 +587,6 @@ def init_state(x0, y0, q0, lin_corr, rec_every):
     return state, lin_state
 
 
-@njit(cache=True, error_model="numpy")
 def integrate(
     n_steps,
     dt_s,
@@ -640,7 +639,9 @@ def integrate(
     load_tab,
     acc_out=None,
 ):
-    """Integrate the bearing for n_steps of dt_s (kick-drift-kick, see the module docstring).
+    """Integrate the bearing for n_steps of dt_s (kick-drift-kick, see the module docstring): one
+    span of :func:`integrate_span`, called from Python so that its kernel is compiled once (a
+    compiled caller would compile it a second time, inlined: twice the cold-cache compilation).
 
     Contact force of ball j at angle psi_j (radial unit vector e_j):
     u_j = (r_shaft - r_housing) . e_j + w_inner(psi_j) - w_outer(psi_j) - drop_j + h_film(psi_j),
