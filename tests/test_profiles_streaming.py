@@ -192,10 +192,20 @@ def test_load_profile_moves_the_shaft_to_the_quasi_static_position():
         {"outputs": True},
         {"operating": Operating(speed_profile=SpeedProfile.ramp(600.0, 1800.0, 0.4))},
         {"sensor": Sensor(noise_shape_hz=(0.0, 1000.0, 6000.0), noise_shape_db=(0.0, 5.0, -3.0))},
+        {"background": np.sin(0.3 * np.arange(5000.0)) + 0.2 * np.cos(0.07 * np.arange(5000.0))},
         {"model": ModelOptions.v2()},
         {"model": ModelOptions(dt_s=1 / (12_000 * 7)), "operating": Operating(ramp_s=0.1)},
     ],
-    ids=["default", "g-gain", "outputs", "speed-profile", "shaped-noise", "v2-whole", "ramp-dt"],
+    ids=[
+        "default",
+        "g-gain",
+        "outputs",
+        "speed-profile",
+        "shaped-noise",
+        "recorded-background",
+        "v2-whole",
+        "ramp-dt",
+    ],
 )
 def test_stream_is_bit_for_bit_the_whole_simulation(kw):
     other = {k: v for k, v in kw.items() if k not in ("operating", "model")}
