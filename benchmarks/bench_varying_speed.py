@@ -40,26 +40,20 @@ def _have_simulator_profiles() -> bool:
     return True
 
 
-def _profile(kind: str, seed: int, source: str):
+def _profile(kind: str, seed: int):
+    from frbd_data.physics.profiles import SpeedProfile
+
     mean, rate = FLUCTUATIONS[seed % len(FLUCTUATIONS)]
-    if source == "sim":
-        from frbd_data.physics.profiles import SpeedProfile
-
-        if kind == "run-up":
-            return SpeedProfile.ramp(600.0, 1800.0, DURATION_S)
-        return SpeedProfile.sinusoidal(mean, 0.10, rate, DURATION_S)
-    from frbd_data.physics.synthetic import RampProfile, SinusoidalProfile
-
     if kind == "run-up":
-        return RampProfile(600.0, 1800.0, DURATION_S)
-    return SinusoidalProfile(mean, 0.10, rate)
+        return SpeedProfile.ramp(600.0, 1800.0, DURATION_S)
+    return SpeedProfile.sinusoidal(mean, 0.10, rate, DURATION_S)
 
 
 def make_recording(fault: str, kind: str, seed: int, source: str, noise: float):
     """One signal: ``fault`` ('outer', 'inner', 'rolling_element', 'normal') under ``kind`` ('run-up'
     or 'fluctuation')."""
 
-    profile = _profile(kind, seed, source)
+    profile = _profile(kind, seed)
     if source == "synthetic":
         from frbd_data.physics.synthetic import varying_speed_recording
 

@@ -28,14 +28,15 @@ from classify.features.windowing import windows_of
 from classify.models.rules import EnvelopeRuleClassifier
 from frbd_data.bearings import load_bearing
 from frbd_data.errors import FrbdError, UnknownNameError
-from frbd_data.physics.synthetic import RampProfile, SinusoidalProfile, varying_speed_recording
+from frbd_data.physics.profiles import SpeedProfile
+from frbd_data.physics.synthetic import varying_speed_recording
 from frbd_data.recordings import Recording, segment
 from frbd_data.recordings.loaders import load_generic
 
 FS = 12_000.0
 BEARING = load_bearing("6205-2RS")
-RAMP = RampProfile(600.0, 1800.0, 10.0)
-FLUCT = SinusoidalProfile(1200.0, 0.10, 1.0)
+RAMP = SpeedProfile.ramp(600.0, 1800.0, 10.0)
+FLUCT = SpeedProfile.sinusoidal(1200.0, 0.10, 1.0, 10.0)
 
 
 def _t(n=120_000):
@@ -174,7 +175,9 @@ def test_speed_trace_and_tachometer_give_the_same_diagnosis():
 
 
 def test_a_recording_without_speed_information_gives_the_same_bits_as_the_window_rules():
-    rec = varying_speed_recording("outer", RampProfile(1750.0, 1800.0, 10.0), seed=2, noise_to_impact_rms=1.5)
+    rec = varying_speed_recording(
+        "outer", SpeedProfile.ramp(1750.0, 1800.0, 10.0), seed=2, noise_to_impact_rms=1.5
+    )
     plain = replace(rec, tachometer=None, speed_trace_rpm=None)
     X = windows_of(plain, 1.0)
     clf = EnvelopeRuleClassifier(fs_hz=FS, speed_rpm=plain.speed_rpm, bearing=plain.bearing).fit(X)

@@ -11,61 +11,22 @@ impacts are modulated by the shaft rotation through the load zone, the ball impa
 carries a 5 V tachometer (rising edge at each revolution, a 3-sample rise as a real sensor's
 bandwidth gives) and the speed trace.
 
-The profiles (:class:`RampProfile`, :class:`SinusoidalProfile`) have the methods of the
-simulator's ``SpeedProfile`` (``speed_rpm_at``, ``revolutions_at``), so either can be passed.
+The speed is a :class:`~frbd_data.physics.profiles.SpeedProfile`, as for the simulator (any object
+with its ``speed_rpm_at`` and ``revolutions_at`` can be passed).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from frbd_data.errors import FrbdError, positive_number
 
-__all__ = ["FAULT_ORDERS", "RampProfile", "SinusoidalProfile", "varying_speed_recording"]
+__all__ = ["FAULT_ORDERS", "varying_speed_recording"]
 
 #: fault_type -> attribute of ``Bearing.fault_orders()`` of the impact order
 FAULT_ORDERS = {"outer": "bpfo", "inner": "bpfi", "rolling_element": "two_bsf"}
-
-
-@dataclass(frozen=True)
-class RampProfile:
-    """Linear speed change from ``start_rpm`` to ``end_rpm`` over ``duration_s`` (then constant)."""
-
-    start_rpm: float
-    end_rpm: float
-    duration_s: float
-
-    def speed_rpm_at(self, t):
-        u = np.clip(np.asarray(t, dtype=float) / self.duration_s, 0.0, 1.0)
-        return self.start_rpm + (self.end_rpm - self.start_rpm) * u
-
-    def revolutions_at(self, t):
-        t = np.asarray(t, dtype=float)
-        tc = np.clip(t, 0.0, self.duration_s)
-        a = (self.end_rpm - self.start_rpm) / self.duration_s
-        rev = (self.start_rpm * tc + 0.5 * a * tc * tc) / 60.0
-        return rev + np.maximum(t - self.duration_s, 0.0) * self.end_rpm / 60.0
-
-
-@dataclass(frozen=True)
-class SinusoidalProfile:
-    """``mean_rpm (1 + amplitude_fraction sin(2 pi frequency_hz t))``."""
-
-    mean_rpm: float
-    amplitude_fraction: float
-    frequency_hz: float
-
-    def speed_rpm_at(self, t):
-        t = np.asarray(t, dtype=float)
-        return self.mean_rpm * (1.0 + self.amplitude_fraction * np.sin(2 * np.pi * self.frequency_hz * t))
-
-    def revolutions_at(self, t):
-        t = np.asarray(t, dtype=float)
-        w = 2 * np.pi * self.frequency_hz
-        return self.mean_rpm / 60.0 * (t + self.amplitude_fraction * (1.0 - np.cos(w * t)) / w)
 
 
 def varying_speed_recording(
