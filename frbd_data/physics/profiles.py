@@ -106,18 +106,10 @@ class SpeedProfile:
         return cls(tuple(t), tuple(v), "sinusoidal")
 
     @classmethod
-    def constant(cls, speed_rpm: float) -> SpeedProfile:
-        return cls((0.0,), (speed_rpm,), "table")
-
-    @classmethod
     def from_csv(cls, path) -> SpeedProfile:
         """A table from a CSV file with columns ``time_s,speed_rpm``."""
         t, v = _read_csv(path, "speed_rpm")
         return cls(t, v, "table")
-
-    @property
-    def is_constant(self) -> bool:
-        return len(set(self.speed_rpm)) == 1
 
     def speed_rpm_at(self, t_s) -> np.ndarray:
         """Speed (rpm) at the times ``t_s`` (s from the start of the signal)."""
@@ -151,11 +143,6 @@ class SpeedProfile:
             return float(self.speed_rpm_at(t0_s))
         rev = self.revolutions_at(np.array([t0_s, t1_s]))
         return float((rev[1] - rev[0]) / (t1_s - t0_s) * 60.0)
-
-    def max_rpm(self, t0_s: float = 0.0, t1_s: float = math.inf) -> float:
-        inside = [v for t, v in zip(self.time_s, self.speed_rpm, strict=True) if t0_s <= t <= t1_s]
-        ends = self.speed_rpm_at(np.array([t0_s, min(t1_s, self.time_s[-1])]))
-        return float(max([*inside, *ends.tolist()]))
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "time_s": list(self.time_s), "speed_rpm": list(self.speed_rpm)}
